@@ -1,0 +1,36 @@
+"""The ``sa-qd`` command: one entry point, subcommands imported lazily."""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+#: subcommand -> (module with ``add_arguments(parser)`` and ``run(args) -> int``, help)
+SUBCOMMANDS: dict[str, tuple[str, str]] = {}
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="sa-qd",
+        description="Quality-diversity search for failure scenarios of shared-autonomy assistance.",
+    )
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    for name, (module, help_text) in SUBCOMMANDS.items():
+        p = sub.add_parser(name, help=help_text, description=help_text)
+        importlib.import_module(module).add_arguments(p)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.command is None:
+        parser.print_help()
+        return 2
+    module, _ = SUBCOMMANDS[args.command]
+    return int(importlib.import_module(module).run(args) or 0)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,1 @@
+"""sa-qd: sa_qd_worker."""
