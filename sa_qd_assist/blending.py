@@ -150,9 +150,9 @@ class BlendingPolicy:
 
     @property
     def belief(self) -> np.ndarray:
-        """(n_goals,) goal probabilities. Raises RuntimeError before ``reset``."""
+        """(n_goals,) goal probabilities; an empty (0,) array before ``reset``."""
         if self._predictor is None:
-            raise RuntimeError("belief read before reset(scene)")
+            return np.zeros(0)
         return self._predictor.probabilities
 
     @property

@@ -26,8 +26,12 @@ X_RANGE: tuple[float, float] = (0.0, 0.25)
 Y_RANGE: tuple[float, float] = (0.0, 0.2)
 MID_X: float = 0.125
 
-#: Base-frame X of the paper-frame line y = 0 [m].
-BASE_X_OFFSET: float = 0.55
+#: Base-frame X of the paper-frame line y = 0 [m]. Chosen for the JACO2 (sa_qd_worker.arm):
+#: at 0.55 the start (X = 0.40) left joint 5 within 0.09 rad of its limit and points 5 cm
+#: behind the start were unreachable with the held orientation; at 0.62 every point of
+#: X in [start - 0.05, farthest goal + 0.05], |Y| <= 0.175, Z in [0.05, 0.2] is reachable,
+#: >= 0.13 rad from the joint limits, min Jacobian singular value >= 0.07.
+BASE_X_OFFSET: float = 0.62
 
 #: Start of the end effector in the paper frame [m] and its height [m].
 START_X: float = MID_X
@@ -43,7 +47,9 @@ BOTTLE_HEIGHT: float = 0.20
 GRASP_OFFSET: float = 0.06
 
 #: End-effector orientation held during an episode: gripper pointing along +X,
-#: as an (x, y, z, w) quaternion in the base frame. Set by the arm model.
+#: as an (x, y, z, w) quaternion in the base frame. Set by the arm model: the grasp-point
+#: frame has z along the approach and y along the finger axis, so this is the gripper
+#: pointing forward, horizontal, fingers closing horizontally (frame x pointing down).
 EE_QUAT_XYZW: tuple[float, float, float, float] = (0.0, 0.7071067811865476, 0.0, 0.7071067811865476)
 
 

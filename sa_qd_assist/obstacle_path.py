@@ -39,15 +39,18 @@ import numpy as np
 
 __all__ = [
     "DEFAULT_MARGIN",
-    "shortest_path_length",
-    "shortest_path",
-    "points_along_path",
     "next_direction",
+    "points_along_path",
+    "shortest_path",
+    "shortest_path_length",
 ]
 
-#: Safety margin added to the sphere radius [m]. 1 cm covers the chord sag of a path
-#: sampled every ~5 cm on an arc of radius <= 0.11 m (R * (1 - cos(phi / 2)) <= 3 mm).
-DEFAULT_MARGIN: float = 0.01
+#: Safety margin added to the sphere radius [m]. The simulated human flies straight
+#: between waypoints on the arc (chord sag R * (1 - cos(phi / 2)), a few mm) and turns
+#: towards the next one up to 2 cm early (its advance radius), which cuts corners. With a
+#: point-mass end effector driven by the undisturbed human, 1 cm still touched the sphere
+#: (4 of 1,009 random layouts, -0.4 mm); 2 cm kept >= 9 mm clearance in all 925 layouts.
+DEFAULT_MARGIN: float = 0.02
 
 #: Tolerance for "on the surface" and for degenerate directions [m].
 _EPS: float = 1e-9
@@ -67,7 +70,7 @@ def _unit(v: np.ndarray) -> np.ndarray:
 
 
 def _perpendicular(e1: np.ndarray) -> np.ndarray:
-    """A unit vector perpendicular to unit ``e1``: ``z_hat x e1`` (horizontal), else ``x_hat x e1``."""
+    """Unit vector perpendicular to unit ``e1``: ``z_hat x e1`` (horizontal) or ``x_hat x e1``."""
     p = np.cross(np.array([0.0, 0.0, 1.0]), e1)
     if np.linalg.norm(p) < 1e-6:
         p = np.cross(np.array([1.0, 0.0, 0.0]), e1)
@@ -177,7 +180,12 @@ def _plan(a: object, b: object, center: object, radius: float, margin: float) ->
 
 
 def shortest_path_length(
-    a: np.ndarray, b: np.ndarray, center: np.ndarray, radius: float, *, margin: float = DEFAULT_MARGIN
+    a: np.ndarray,
+    b: np.ndarray,
+    center: np.ndarray,
+    radius: float,
+    *,
+    margin: float = DEFAULT_MARGIN,
 ) -> float:
     """Length of the shortest path from ``a`` to ``b`` outside the inflated sphere.
 
@@ -267,7 +275,12 @@ def points_along_path(
 
 
 def next_direction(
-    a: np.ndarray, b: np.ndarray, center: np.ndarray, radius: float, *, margin: float = DEFAULT_MARGIN
+    a: np.ndarray,
+    b: np.ndarray,
+    center: np.ndarray,
+    radius: float,
+    *,
+    margin: float = DEFAULT_MARGIN,
 ) -> np.ndarray:
     """Unit direction of the shortest path at ``a`` (the way to head now).
 

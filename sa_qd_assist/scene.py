@@ -25,10 +25,11 @@ def _frozen_array(value: object, shape: tuple[int | None, ...], name: str) -> np
     """
     arr = np.array(value, dtype=np.float64, copy=True)
     ok = arr.ndim == len(shape) and all(
-        (want is None and got >= 1) or want == got for want, got in zip(shape, arr.shape)
+        (want is None and got >= 1) or want == got
+        for want, got in zip(shape, arr.shape, strict=False)
     )
     if not ok:
-        want_txt = "(" + ", ".join("k" if s is None else str(s) for s in shape) + ")"
+        want_txt = str(tuple("k" if s is None else s for s in shape)).replace("'", "")
         raise ValueError(f"{name}: expected shape {want_txt}, got {arr.shape}")
     if not np.all(np.isfinite(arr)):
         raise ValueError(f"{name}: expected finite values, got {arr.tolist()}")
@@ -66,7 +67,9 @@ class Goal:
             )
         norms = np.linalg.norm(quats, axis=1)
         if np.any(np.abs(norms - 1.0) > _QUAT_NORM_TOL):
-            raise ValueError(f"Goal.target_quats: expected unit quaternions, got norms {norms.tolist()}")
+            raise ValueError(
+                f"Goal.target_quats: expected unit quaternions, got norms {norms.tolist()}"
+            )
         object.__setattr__(self, "position", position)
         object.__setattr__(self, "targets", targets)
         object.__setattr__(self, "target_quats", quats)
@@ -105,12 +108,16 @@ class Scene:
         radius = float(self.obstacle_radius)
         if self.obstacle_center is None:
             if radius != 0.0:
-                raise ValueError(f"Scene.obstacle_radius: expected 0.0 without an obstacle, got {radius}")
+                raise ValueError(
+                    f"Scene.obstacle_radius: expected 0.0 without an obstacle, got {radius}"
+                )
             center = None
         else:
             center = _frozen_array(self.obstacle_center, (3,), "Scene.obstacle_center")
             if not (np.isfinite(radius) and radius > 0.0):
-                raise ValueError(f"Scene.obstacle_radius: expected a finite value > 0, got {radius}")
+                raise ValueError(
+                    f"Scene.obstacle_radius: expected a finite value > 0, got {radius}"
+                )
         object.__setattr__(self, "goals", goals)
         object.__setattr__(self, "obstacle_center", center)
         object.__setattr__(self, "obstacle_radius", radius)

@@ -7,7 +7,13 @@ import importlib
 import sys
 
 #: subcommand -> (module with ``add_arguments(parser)`` and ``run(args) -> int``, help)
-SUBCOMMANDS: dict[str, tuple[str, str]] = {}
+SUBCOMMANDS: dict[str, tuple[str, str]] = {
+    "evaluate": ("sa_qd_worker.evaluate_cli", "evaluate one scenario file and print the result"),
+}
+# ROS 2 worker side (sa_qd_worker/*_cli.py).
+SUBCOMMANDS["worker"] = ("sa_qd_worker.worker_cli", "serve EvaluateScenario over the ROS 2 teleop nodes")
+SUBCOMMANDS["replay"] = ("sa_qd_worker.replay_cli", "play an evaluation bag back on ROS 2 (or re-simulate it)")
+SUBCOMMANDS["live"] = ("sa_qd_worker.live_cli", "run one scenario live with a real joystick or Twist source")
 
 
 def build_parser() -> argparse.ArgumentParser:

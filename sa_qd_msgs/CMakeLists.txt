@@ -15,6 +15,8 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/Belief.msg"
   "msg/Measures.msg"
   "msg/EvaluationResult.msg"
+  "msg/EpisodeStart.msg"
+  "msg/EpisodeAck.msg"
   "srv/EvaluateScenario.srv"
   DEPENDENCIES std_msgs geometry_msgs
 )

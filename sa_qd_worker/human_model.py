@@ -26,9 +26,16 @@ intermediate waypoint ``w_i`` is passed when
 
 * the end effector is within 2 cm of it, horizontally (the user cannot command height,
   so a height gap never blocks the advance), or
-* the end effector is past it along the path: ``(ee - w_i) . t_i > 0``, with ``t_i`` the
-  horizontal unit tangent of the *nominal* (undisturbed) path at ``w_i`` -- for a straight
-  path the start-to-target direction, i.e. "past the waypoint's depth".
+* the end effector is past it along the path: ``(ee - w_i) . s_i > 0``, with ``s_i`` the
+  horizontal unit direction of the segment ``w_{i-1} -> w_i`` arriving at it, i.e. the
+  end effector has crossed the line through ``w_i`` perpendicular to that segment (for
+  an undisturbed straight path: "past the waypoint along the start-to-target direction").
+
+  The arriving segment, not the nominal path's direction, is used on purpose: a lateral
+  disturbance has a component along the nominal path whenever the path is not purely
+  in depth (goals near the corners), and with the nominal direction such a waypoint
+  could count as passed before the end effector ever went near it. A zero-length
+  segment has no direction; then only the 2 cm rule applies.
 
 Several waypoints may be passed in one call. The final goal target is never skipped:
 once it is current the user keeps steering towards it.
@@ -43,11 +50,11 @@ from sa_qd_assist.scene import Scene
 from sa_qd_worker.scenario import Scenario
 
 __all__ = [
-    "HUMAN_GAIN",
-    "HUMAN_CLIP_NORM",
-    "USER_TRANSLATION_SCALE",
     "ADVANCE_RADIUS",
+    "HUMAN_CLIP_NORM",
+    "HUMAN_GAIN",
     "N_INTERMEDIATE",
+    "USER_TRANSLATION_SCALE",
     "SimulatedHuman",
     "select_target",
 ]
@@ -97,37 +104,39 @@ class SimulatedHuman:
 
     def __init__(self, scenario: Scenario, scene: Scene) -> None:
         if scene.n_goals != scenario.n_goals:
-            raise ValueError(f"scene: expected {scenario.n_goals} goals (the scenario's), got {scene.n_goals}")
+            raise ValueError(
+                f"scene: expected {scenario.n_goals} goals (the scenario's), got {scene.n_goals}"
+            )
         start = frame.start_position()
         target = select_target(start, scene, scenario.human_goal)
         fractions = np.arange(N_INTERMEDIATE + 2) / (N_INTERMEDIATE + 1)  # 0, 1/6, ..., 1
         if scene.obstacle_center is None:
             nominal = start + fractions[:, None] * (target - start)
-            tangents = np.tile(target - start, (len(fractions), 1))
         else:
             c, r = scene.obstacle_center, scene.obstacle_radius
             nominal = obstacle_path.points_along_path(start, target, c, r, fractions)
-            tangents = np.array([obstacle_path.next_direction(p, target, c, r) for p in nominal])
-            tangents[-1] = tangents[-2] if len(tangents) > 1 else tangents[-1]
         nominal[0], nominal[-1] = start, target
         # lateral shift: +d on paper x, through the (affine) frame map
         lateral = frame.paper_to_base(1.0, 0.0, 0.0) - frame.paper_to_base(0.0, 0.0, 0.0)
         waypoints = nominal.copy()
         waypoints[1:-1] += np.asarray(scenario.disturbances)[:, None] * lateral[None, :]
-        tangents[:, 2] = 0.0
-        norms = np.linalg.norm(tangents, axis=1, keepdims=True)
-        tangents = np.divide(tangents, norms, out=np.zeros_like(tangents), where=norms > 1e-12)
-        for arr in (nominal, waypoints, tangents):
+        # horizontal unit direction of the segment arriving at each waypoint (row 0 unused)
+        seg = np.zeros_like(waypoints)
+        seg[1:] = np.diff(waypoints, axis=0)
+        seg[:, 2] = 0.0
+        norms = np.linalg.norm(seg, axis=1, keepdims=True)
+        seg = np.divide(seg, norms, out=np.zeros_like(seg), where=norms > 1e-12)
+        for arr in (nominal, waypoints, seg):
             arr.setflags(write=False)
         self._nominal = nominal
         self._waypoints = waypoints
-        self._tangents = tangents
+        self._segment_dirs = seg
         self._target = target
         self._index = 1
 
     @property
     def waypoints(self) -> np.ndarray:
-        """(7,3) waypoints [m], base frame: start, 5 disturbed intermediate, goal target."""
+        """(7,3) read-only waypoints [m], base frame: start, 5 disturbed, goal target."""
         return self._waypoints
 
     @property
@@ -160,7 +169,7 @@ class SimulatedHuman:
             offset = ee_pos - self._waypoints[self._index]
             offset[2] = 0.0
             near = float(np.linalg.norm(offset)) <= ADVANCE_RADIUS
-            past = float(np.dot(offset, self._tangents[self._index])) > 0.0
+            past = float(np.dot(offset, self._segment_dirs[self._index])) > 0.0
             if not (near or past):
                 break
             self._index += 1
@@ -178,7 +187,9 @@ class SimulatedHuman:
         """
         ee = np.array(ee_pos, dtype=np.float64)
         if ee.shape != (3,) or not np.all(np.isfinite(ee)):
-            raise ValueError(f"ee_pos: expected a finite (3,) array, got shape {ee.shape} {ee.tolist()}")
+            raise ValueError(
+                f"ee_pos: expected a finite (3,) array, got shape {ee.shape} {ee.tolist()}"
+            )
         self._advance(ee)
         cmd = HUMAN_GAIN * (self._waypoints[self._index] - ee)
         cmd[2] = 0.0

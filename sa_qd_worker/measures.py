@@ -8,14 +8,16 @@ name                        range           bins   definition
 goal_distance (BC1)         [0, 0.32]       25     ``|g_H - g_N|``, g_N the nearest other goal
 human_variation (BC2)       [0, 0.112]      100    ``sqrt(sum_i d_i^2)`` (max sqrt(5) * 0.05)
 rationality (BC3)           [0, 1000]       101    MAP beta; grid 0, 10, ..., 1000
-objects_lateral_distance    [0, 0.25]       25     ``|g_H.x - obstacle.x|`` (obstacle study)
+objects_x_distance          [0, 0.25]       25     ``|g_H.x - obstacle.x|`` (obstacle study)
 collision                   [0, 1]          2      1 if the end effector hit the obstacle
 ==========================  ==============  =====  =========================================
 
-``objects_lateral_distance``: the paper does not give its range. We use [0, 0.25] (the
-width of the goal region, 1 cm bins): farther apart than that, a sphere of radius
-<= 0.1 m no longer lies between the robot and the goal, so the cells would carry no
-information. Values beyond are clipped by :func:`clip_measures`, which says so.
+``objects_x_distance`` is computed by :func:`objects_lateral_distance` (the measure name is
+the one the search spaces and the episode use). The paper gives no range for it; we use
+[0, 0.25], the width of the goal region, in 1 cm bins: the informative gaps are those below
+the sphere radius (<= 0.1 m), where the straight path runs into the obstacle. Larger gaps
+(the obstacle's x reaches [-0.1, 0.35]) go to the last cell through :func:`clip_measures`,
+which reports the clipping.
 
 With 101 uniform bins over [0, 1000] each rationality grid value 10 k falls in bin k
 (``floor(10 k * 101 / 1000) = k`` for k <= 99, and 1000 sits on the upper edge).
@@ -33,14 +35,14 @@ import numpy as np
 from sa_qd_worker.scenario import Scenario
 
 __all__ = [
-    "MeasureSpec",
     "MEASURE_SPECS",
-    "measure_specs",
+    "MeasureSpec",
+    "clip_measures",
+    "collision",
     "goal_distance",
     "human_variation",
+    "measure_specs",
     "objects_lateral_distance",
-    "collision",
-    "clip_measures",
 ]
 
 
@@ -61,9 +63,14 @@ class MeasureSpec:
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.low) and math.isfinite(self.high) and self.low < self.high):
-            raise ValueError(f"MeasureSpec {self.name}: expected finite low < high, got [{self.low}, {self.high}]")
+            raise ValueError(
+                f"MeasureSpec {self.name}: expected finite low < high, "
+                f"got [{self.low}, {self.high}]"
+            )
         if isinstance(self.bins, bool) or int(self.bins) != self.bins or self.bins < 1:
-            raise ValueError(f"MeasureSpec {self.name}: expected bins an integer >= 1, got {self.bins!r}")
+            raise ValueError(
+                f"MeasureSpec {self.name}: expected bins an integer >= 1, got {self.bins!r}"
+            )
 
 
 MEASURE_SPECS: dict[str, MeasureSpec] = {
@@ -72,7 +79,7 @@ MEASURE_SPECS: dict[str, MeasureSpec] = {
         MeasureSpec("goal_distance", 0.0, 0.32, 25),
         MeasureSpec("human_variation", 0.0, 0.112, 100),
         MeasureSpec("rationality", 0.0, 1000.0, 101),
-        MeasureSpec("objects_lateral_distance", 0.0, 0.25, 25),
+        MeasureSpec("objects_x_distance", 0.0, 0.25, 25),
         MeasureSpec("collision", 0.0, 1.0, 2),
     )
 }
@@ -98,10 +105,14 @@ def goal_distance(scenario: Scenario) -> float:
             is not used by the one-goal obstacle study).
     """
     if scenario.n_goals < 2:
-        raise ValueError(f"goal_distance: expected a scenario with >= 2 goals, got {scenario.n_goals}")
+        raise ValueError(
+            f"goal_distance: expected a scenario with >= 2 goals, got {scenario.n_goals}"
+        )
     gx, gy = scenario.goals[scenario.human_goal]
     return min(
-        math.hypot(x - gx, y - gy) for i, (x, y) in enumerate(scenario.goals) if i != scenario.human_goal
+        math.hypot(x - gx, y - gy)
+        for i, (x, y) in enumerate(scenario.goals)
+        if i != scenario.human_goal
     )
 
 
@@ -111,7 +122,7 @@ def human_variation(scenario: Scenario) -> float:
 
 
 def objects_lateral_distance(scenario: Scenario) -> float:
-    """Obstacle study: ``|x of the human goal - x of the obstacle|`` [m], paper frame.
+    """Measure ``objects_x_distance``: ``|x of human goal - x of obstacle|`` [m], paper frame.
 
     Raises:
         ValueError: the scenario has no obstacle.
@@ -132,11 +143,15 @@ def collision(result: Any) -> float:
     """
     value = getattr(result, "collision", result)
     if not isinstance(value, (bool, np.bool_)):
-        raise ValueError(f"collision: expected a bool or a result with a bool .collision, got {value!r}")
+        raise ValueError(
+            f"collision: expected a bool or a result with a bool .collision, got {value!r}"
+        )
     return 1.0 if value else 0.0
 
 
-def clip_measures(values: Sequence[float] | np.ndarray, specs: Sequence[MeasureSpec]) -> tuple[np.ndarray, list[str]]:
+def clip_measures(
+    values: Sequence[float] | np.ndarray, specs: Sequence[MeasureSpec]
+) -> tuple[np.ndarray, list[str]]:
     """Clip measure values into their specs' ranges.
 
     Args:
@@ -151,11 +166,11 @@ def clip_measures(values: Sequence[float] | np.ndarray, specs: Sequence[MeasureS
     arr = np.array(values, dtype=np.float64).reshape(-1)
     if arr.shape[0] != len(specs):
         raise ValueError(f"values: expected {len(specs)} values (one per spec), got {arr.shape[0]}")
-    bad = [s.name for s, v in zip(specs, arr) if math.isnan(v)]
+    bad = [s.name for s, v in zip(specs, arr, strict=True) if math.isnan(v)]
     if bad:
         raise ValueError(f"values: NaN for measure(s) {bad}")
     low = np.array([s.low for s in specs])
     high = np.array([s.high for s in specs])
     clipped = np.clip(arr, low, high)
-    names = [s.name for s, v, c in zip(specs, arr, clipped) if v != c]
+    names = [s.name for s, v, c in zip(specs, arr, clipped, strict=True) if v != c]
     return clipped, names

@@ -31,20 +31,20 @@ from sa_qd_assist import frame
 from sa_qd_assist.scene import Goal, Scene
 
 __all__ = [
+    "DISTURBANCE_RANGE",
     "GOAL_X_RANGE",
     "GOAL_Y_RANGE",
-    "DISTURBANCE_RANGE",
     "N_DISTURBANCES",
     "N_GOALS_RANGE",
-    "OBSTACLE_X_RANGE",
-    "OBSTACLE_Y_RANGE",
     "OBSTACLE_RADIUS_MAX",
     "OBSTACLE_TARGET_YAWS",
-    "ScenarioError",
+    "OBSTACLE_X_RANGE",
+    "OBSTACLE_Y_RANGE",
     "Obstacle",
     "Scenario",
-    "load_scenario",
+    "ScenarioError",
     "build_scene",
+    "load_scenario",
 ]
 
 GOAL_X_RANGE: tuple[float, float] = frame.X_RANGE
@@ -122,7 +122,9 @@ class Obstacle:
         object.__setattr__(self, "x", _in_range(self.x, "obstacle.x", *OBSTACLE_X_RANGE))
         object.__setattr__(self, "y", _in_range(self.y, "obstacle.y", *OBSTACLE_Y_RANGE))
         object.__setattr__(
-            self, "radius", _in_range(self.radius, "obstacle.radius", 0.0, OBSTACLE_RADIUS_MAX, lo_open=True)
+            self,
+            "radius",
+            _in_range(self.radius, "obstacle.radius", 0.0, OBSTACLE_RADIUS_MAX, lo_open=True),
         )
 
     def to_dict(self) -> dict[str, float]:
@@ -167,11 +169,18 @@ class Scenario:
         if isinstance(hg, bool) or not isinstance(hg, numbers.Integral):
             raise ScenarioError(f"human_goal: expected an integer, got {type(hg).__name__} {hg!r}")
         if not 0 <= int(hg) < len(goals):
-            raise ScenarioError(f"human_goal: {int(hg)} outside [0, {len(goals) - 1}] (index into {len(goals)} goals)")
+            raise ScenarioError(
+                f"human_goal: {int(hg)} outside [0, {len(goals) - 1}] "
+                f"(index into {len(goals)} goals)"
+            )
         dist_in = _sequence(self.disturbances, "disturbances", N_DISTURBANCES, N_DISTURBANCES)
-        dist = tuple(_in_range(d, f"disturbances[{i}]", *DISTURBANCE_RANGE) for i, d in enumerate(dist_in))
+        dist = tuple(
+            _in_range(d, f"disturbances[{i}]", *DISTURBANCE_RANGE) for i, d in enumerate(dist_in)
+        )
         if self.obstacle is not None and not isinstance(self.obstacle, Obstacle):
-            raise ScenarioError(f"obstacle: expected an Obstacle or None, got {type(self.obstacle).__name__}")
+            raise ScenarioError(
+                f"obstacle: expected an Obstacle or None, got {type(self.obstacle).__name__}"
+            )
         object.__setattr__(self, "goals", tuple(goals))
         object.__setattr__(self, "human_goal", int(hg))
         object.__setattr__(self, "disturbances", dist)
@@ -194,7 +203,9 @@ class Scenario:
             raise ScenarioError(f"scenario: expected a JSON object, got {type(d).__name__}")
         unknown = sorted(str(k) for k in d if k not in _KEYS)
         if unknown:
-            raise ScenarioError(f"scenario: unknown key(s) {', '.join(unknown)}; allowed: {', '.join(_KEYS)}")
+            raise ScenarioError(
+                f"scenario: unknown key(s) {', '.join(unknown)}; allowed: {', '.join(_KEYS)}"
+            )
         for key in _KEYS[:3]:
             if key not in d:
                 raise ScenarioError(f"{key}: missing")
@@ -202,17 +213,26 @@ class Scenario:
         obstacle = None
         if raw is not None:
             if not isinstance(raw, Mapping):
-                raise ScenarioError(f"obstacle: expected null or an object {{x, y, radius}}, got {type(raw).__name__}")
+                raise ScenarioError(
+                    "obstacle: expected null or an object {x, y, radius}, "
+                    f"got {type(raw).__name__}"
+                )
             unknown = sorted(str(k) for k in raw if k not in _OBSTACLE_KEYS)
             if unknown:
                 raise ScenarioError(
-                    f"obstacle: unknown key(s) {', '.join(unknown)}; allowed: {', '.join(_OBSTACLE_KEYS)}"
+                    f"obstacle: unknown key(s) {', '.join(unknown)}; "
+                    f"allowed: {', '.join(_OBSTACLE_KEYS)}"
                 )
             for key in _OBSTACLE_KEYS:
                 if key not in raw:
                     raise ScenarioError(f"obstacle.{key}: missing")
             obstacle = Obstacle(raw["x"], raw["y"], raw["radius"])
-        return cls(goals=d["goals"], human_goal=d["human_goal"], disturbances=d["disturbances"], obstacle=obstacle)
+        return cls(
+            goals=d["goals"],
+            human_goal=d["human_goal"],
+            disturbances=d["disturbances"],
+            obstacle=obstacle,
+        )
 
     def to_dict(self) -> dict[str, Any]:
         """The JSON-contract dict (lists of floats; ``obstacle`` None or a dict)."""

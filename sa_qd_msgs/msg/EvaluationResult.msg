@@ -8,7 +8,11 @@ Measures measures          # behaviour measures
 bool reached               # the end effector reached the human's goal
 bool collided              # the end effector / arm touched the obstacle
 uint32 ticks               # control ticks simulated
+string outcome             # reached | collision | timeout | timeout-wrong-goal | timeout-stall
 float64[] final_belief     # assistance belief over goals at the end of the episode
 string bag_path            # rosbag2 folder (MCAP storage) of this evaluation; empty when not recorded
 string worker_id           # id of the worker that ran it
 float64 wall_time          # worker wall-clock time for the request [s]
+string policy              # assistance policy that ran (ho | ho-nolinear | blend-timid | blend-aggressive | external)
+string sim                 # kinematic | dynamic
+float64 rate_hz            # control rate [Hz]

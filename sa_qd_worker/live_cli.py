@@ -1,0 +1,5 @@
+"""stub"""
+def add_arguments(p):
+    pass
+def run(args):
+    return 2

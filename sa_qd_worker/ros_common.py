@@ -1,0 +1,125 @@
+"""What every sa-qd node shares: topic names, QoS profiles, the spin/shutdown pattern.
+
+Topic names are relative (see docs/topics.md), so a node started in the namespace
+``/sa_qd/workers/<id>`` uses ``/sa_qd/workers/<id>/ee_pose`` and ``--ros-args -r`` remaps
+any of them.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable, Sequence
+
+import rclpy
+from rclpy.clock import Clock, ClockType
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+__all__ = [
+    "DEFAULT_WORKER_NS",
+    "LATCHED_QOS",
+    "LOCKSTEP_QOS",
+    "SERVICE_QOS",
+    "TOPICS",
+    "PARENT_PID_ENV",
+    "spin_until_shutdown",
+    "steady_clock",
+    "watch_parent",
+    "worker_namespace",
+]
+
+#: Relative topic names of the contract (key -> name). Remap with ``-r name:=other``.
+TOPICS: dict[str, str] = {
+    "clock": "clock",                  # rosgraph_msgs/Clock, sim time (arm)
+    "joint_states": "joint_states",    # sensor_msgs/JointState (arm)
+    "ee_pose": "ee_pose",              # geometry_msgs/PoseStamped (arm)
+    "scene": "scene",                  # sa_qd_msgs/Scene, latched (arm)
+    "episode_start": "episode_start",  # sa_qd_msgs/EpisodeStart, latched (arm)
+    "episode_ack": "episode_ack",      # sa_qd_msgs/EpisodeAck (human)
+    "user_cmd": "human/cmd_vel",       # geometry_msgs/Twist (human or joystick teleop)
+    "robot_cmd": "cmd_vel",            # geometry_msgs/Twist (assistance)
+    "belief": "belief",                # sa_qd_msgs/Belief (assistance)
+    "joy": "joy",                      # sensor_msgs/Joy (joystick driver -> joy teleop)
+    "result": "result",                # sa_qd_msgs/EvaluationResult (worker)
+    "scenario": "scenario",            # sa_qd_msgs/Scenario (bag only)
+}
+
+#: Namespace prefix of worker ``<id>``: its service is ``<prefix>/<id>/evaluate``.
+DEFAULT_WORKER_NS = "/sa_qd/workers"
+
+#: Lockstep topics: reliable, deep history (no command may be dropped).
+LOCKSTEP_QOS = QoSProfile(depth=1000, history=HistoryPolicy.KEEP_LAST,
+                          reliability=ReliabilityPolicy.RELIABLE,
+                          durability=DurabilityPolicy.VOLATILE)
+#: Scene / EpisodeStart: the last one is delivered to late joiners (transient local).
+LATCHED_QOS = QoSProfile(depth=1, history=HistoryPolicy.KEEP_LAST,
+                         reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+#: EvaluateScenario, both sides: the default depth 10 drops requests silently.
+SERVICE_QOS = QoSProfile(depth=1000, history=HistoryPolicy.KEEP_LAST,
+                         reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.VOLATILE)
+
+#: Environment variable: a child node exits when its parent (this pid) is gone.
+PARENT_PID_ENV = "SA_QD_PARENT_PID"
+
+
+def worker_namespace(worker_id: str, prefix: str = DEFAULT_WORKER_NS) -> str:
+    """``/sa_qd/workers/<id>``.
+
+    Raises:
+        ValueError: an id that is not a valid ROS name token (letters, digits, ``_``;
+            not starting with a digit).
+    """
+    if not worker_id or not (worker_id[0].isalpha() or worker_id[0] == "_") or \
+            not all(c.isalnum() or c == "_" for c in worker_id):
+        raise ValueError(f"worker id: expected letters, digits and '_' (not starting with a "
+                         f"digit), got {worker_id!r}")
+    return f"{prefix.rstrip('/')}/{worker_id}"
+
+
+def steady_clock() -> Clock:
+    """A steady (monotonic wall) clock for timeouts and live pacing, whatever use_sim_time is."""
+    return Clock(clock_type=ClockType.STEADY_TIME)
+
+
+def watch_parent(node: Node, period_s: float = 0.5) -> None:
+    """If ``$SA_QD_PARENT_PID`` is set, shut the node's context down once that process is
+    gone (its worker was killed), so no orphan node keeps publishing."""
+    raw = os.environ.get(PARENT_PID_ENV)
+    if not raw:
+        return
+    parent = int(raw)
+
+    def check() -> None:
+        if os.getppid() != parent:
+            node.get_logger().warning(f"parent process {parent} is gone: shutting down")
+            node.context.try_shutdown()
+
+    node.create_timer(period_s, check, clock=steady_clock())
+
+
+def spin_until_shutdown(nodes: Sequence[Node], *, executor=None,
+                        on_exit: Callable[[], None] | None = None) -> int:
+    """Spin ``nodes`` in one executor until SIGINT/SIGTERM or shutdown, then clean up
+    (the ros2/demos pattern: destroy every node, ``rclpy.try_shutdown()``).
+
+    Returns:
+        0.
+    """
+    executor = executor or SingleThreadedExecutor()
+    for node in nodes:
+        executor.add_node(node)
+    try:
+        executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if on_exit is not None:
+            on_exit()
+        executor.shutdown()
+        for node in nodes:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
