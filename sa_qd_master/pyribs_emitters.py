@@ -89,7 +89,7 @@ class EmitterSearch(SearchBase):
             self.archive = self._main_archive
             result_archive = None
         enc = space.encoding
-        bounds = list(zip(enc.lower.tolist(), enc.upper.tolist()))
+        bounds = list(zip(enc.lower.tolist(), enc.upper.tolist(), strict=True))
         emitters = [
             EvolutionStrategyEmitter(
                 self._main_archive,

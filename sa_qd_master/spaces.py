@@ -257,7 +257,7 @@ class ObstacleEncoding(ParamEncoding):
         self.goal_y = float(goal_y)
         self.obstacle_y = float(obstacle_y)
         self.obstacle_radius = float(obstacle_radius)
-        self.names = ("g_x", "o_x") + tuple(f"d{i}" for i in range(1, N_DISTURBANCES + 1))
+        self.names = ("g_x", "o_x", *(f"d{i}" for i in range(1, N_DISTURBANCES + 1)))
         self.lower = np.array([GOAL_X_RANGE[0]] * 2 + [DISTURBANCE_RANGE[0]] * N_DISTURBANCES)
         self.upper = np.array([GOAL_X_RANGE[1]] * 2 + [DISTURBANCE_RANGE[1]] * N_DISTURBANCES)
         self.env_mask = np.arange(len(self.names)) < 2
@@ -329,7 +329,8 @@ class BehaviourSpace:
             )
         arr = np.array([float(measures[n]) for n in self.measure_names])
         if not np.all(np.isfinite(arr)):
-            raise ValueError(f"measures: expected finite values, got {dict(zip(self.measure_names, arr.tolist()))}")
+            got = dict(zip(self.measure_names, arr.tolist(), strict=True))
+            raise ValueError(f"measures: expected finite values, got {got}")
         return arr
 
     def to_scenario(self, params: np.ndarray) -> Scenario:

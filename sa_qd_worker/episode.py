@@ -38,6 +38,17 @@ REACH_DISTANCE: float = 0.01
 REACH_ANGLE: float = math.pi / 48
 #: A time-out whose final user command is below this speed [m/s] is classed as a stall.
 STALL_USER_SPEED: float = 0.005
+#: A time-out whose final command to the arm is below this speed [m/s] while the user still
+#: pushes is a deadlock: the assistance cancels the user's command (belief right or wrong).
+DEADLOCK_SPEED: float = 0.001
+
+#: Outcome classes of an episode (``EpisodeResult.outcome``):
+#: reached; collision; timeout-wrong-goal (the belief ends on another goal);
+#: timeout-stall (the simulated user stopped commanding: an artefact of the user model,
+#: not a finding); timeout-deadlock (the assistance cancels a user who still pushes);
+#: timeout (still moving when time ran out).
+OUTCOMES: tuple[str, ...] = ("reached", "collision", "timeout-wrong-goal", "timeout-stall",
+                             "timeout-deadlock", "timeout")
 
 SIM_MODES: tuple[str, ...] = ("kinematic", "dynamic")
 #: Collision = the end effector's grasp point inside the obstacle sphere (the paper's
@@ -154,6 +165,7 @@ class Episode:
         self.collided = False
         self._belief: np.ndarray | None = None
         self._last_user: np.ndarray | None = None
+        self._last_robot: np.ndarray | None = None
         self._goal = self.scene.goals[scenario.human_goal]
         self._trace: dict[str, list] | None = None
         if trace:
@@ -196,6 +208,7 @@ class Episode:
             self._belief = np.array(belief, dtype=np.float64)
         if user_twist is not None:
             self._last_user = np.array(user_twist, dtype=np.float64)
+        self._last_robot = twist
         if self._trace is not None:
             pos, _ = self.arm.ee_pose()
             self._trace["t"].append(self.tick * self.dt)
@@ -224,6 +237,8 @@ class Episode:
             return "timeout-wrong-goal"
         if self._last_user is not None and float(np.linalg.norm(self._last_user[:3])) < STALL_USER_SPEED:
             return "timeout-stall"
+        if self._last_robot is not None and float(np.linalg.norm(self._last_robot[:3])) < DEADLOCK_SPEED:
+            return "timeout-deadlock"
         return "timeout"
 
     def result(self) -> EpisodeResult:

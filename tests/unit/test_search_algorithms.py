@@ -67,8 +67,7 @@ def test_exact_budget_unique_consecutive_ids(alg):
     assert s.n_issued == s.n_told == 157 and s.done()
     assert s.ask(10) == []
     assert len(s.archive) > 0
-    assert sum(1 for _ in s.archive) == len(s.archive)
-    assert set(archive_rows(s.archive)[0][1:2]) <= set(range(157))
+    assert {row[1] for row in archive_rows(s.archive)} <= set(range(157))
 
 
 @pytest.mark.parametrize("alg", ALGORITHMS)
@@ -157,7 +156,7 @@ def test_ask_split_invariance(alg):
         pa = a.ask(3) + a.ask(4) + a.ask(1)
         pb = b.ask(8)
         assert [i for i, _ in pa] == [i for i, _ in pb]
-        for (i, x), (_, y) in zip(pa, pb):
+        for (_, x), (_, y) in zip(pa, pb, strict=True):
             np.testing.assert_array_equal(x, y)
         for i, x in pa:
             a.tell(i, *toy(x, 2))
@@ -195,7 +194,7 @@ def test_state_dict_round_trip():
 
 def test_tell_errors():
     s = RandomSearch(space=make_space("distance-variation"), budget=5, seed=0)
-    (i, p), = s.ask(1)
+    (i, _), = s.ask(1)
     with pytest.raises(RuntimeError, match="never issued"):
         s.tell(3, 1.0, np.zeros(2))
     with pytest.raises(ValueError, match=r"expected shape \(2,\)"):

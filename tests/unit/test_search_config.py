@@ -75,7 +75,7 @@ def test_from_args_namespace_and_set(tmp_path):
     c = from_args(ns)
     assert (c.algorithm, c.evaluations, c.seed, c.space, c.goals) == ("random", 50, 3, "obstacle", 1)
     assert c.map_elites.n_init == 20 and c.dispatch.request_timeout_s == 5.0
-    with pytest.raises(ConfigError, match="^map_elites.nope"):
+    with pytest.raises(ConfigError, match=r"^map_elites\.nope"):
         from_args({"set": ["map_elites.nope=1"]})
     with pytest.raises(ConfigError, match="key=value"):
         from_args({"set": ["n_init"]})

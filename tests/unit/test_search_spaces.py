@@ -77,7 +77,7 @@ def test_overrides_and_errors():
         make_space("obstacle", goals=2)
     with pytest.raises(ValueError, match="goals"):
         make_space("distance-rationality", goals=1)
-    with pytest.raises(ValueError, match="measures.rationality"):
+    with pytest.raises(ValueError, match=r"measures\.rationality"):
         make_space("distance-variation", bins={"rationality": 4})
     with pytest.raises(ValueError, match="low < high"):
         make_space("distance-variation", ranges={"goal_distance": (0.3, 0.1)})
