@@ -9,6 +9,7 @@ import sys
 #: subcommand -> (module with ``add_arguments(parser)`` and ``run(args) -> int``, help)
 SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "evaluate": ("sa_qd_worker.evaluate_cli", "evaluate one scenario file and print the result"),
+    "master": ("sa_qd_master.master_cli", "run or resume a QD search over the workers (the main job)"),
 }
 # ROS 2 worker side (sa_qd_worker/*_cli.py).
 SUBCOMMANDS["worker"] = ("sa_qd_worker.worker_cli", "serve EvaluateScenario over the ROS 2 teleop nodes")

@@ -384,6 +384,7 @@ class _Loop:
             )
         search.tell(eval_id, float(rec["assessment"]),
                     search.space.measures_array(rec["measures"]))
+        self.attempts.pop(eval_id, None)
         self.replayed += 1
         self._progress_row()
 
@@ -472,6 +473,8 @@ class _Loop:
         self.bag_paths[o.eval_id] = o.bag_path
         self.attempts.pop(o.eval_id, None)
         del self.inflight[o.eval_id]
+        if o.eval_id in self.to_submit:  # a late success of an attempt reported as failed
+            self.to_submit.remove(o.eval_id)
         self._progress_row()
 
     def _validate(self, o: EvalOutcome) -> str | None:
