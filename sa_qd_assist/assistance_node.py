@@ -31,7 +31,14 @@ from rclpy.node import Node
 from sa_qd_assist.policies import POLICY_NAMES, AssistancePolicy, make_policy
 from sa_qd_msgs.msg import Belief, Scene
 from sa_qd_worker import conversions as cv
-from sa_qd_worker.ros_common import LATCHED_QOS, LOCKSTEP_QOS, TOPICS, spin_until_shutdown, watch_parent
+from sa_qd_worker.ros_common import (
+    LATCHED_QOS,
+    LOCKSTEP_QOS,
+    publisher,
+    spin_until_shutdown,
+    subscription,
+    watch_parent,
+)
 
 __all__ = ["MODES", "AssistanceNode", "main"]
 
@@ -51,11 +58,11 @@ class AssistanceNode(Node):
         if self.mode not in MODES:
             raise ValueError(f"parameter mode: expected one of {', '.join(MODES)}, got {self.mode!r}")
         self.add_on_set_parameters_callback(self._on_params)
-        self._cmd_pub = self.create_publisher(Twist, TOPICS["robot_cmd"], LOCKSTEP_QOS)
-        self._belief_pub = self.create_publisher(Belief, TOPICS["belief"], LOCKSTEP_QOS)
-        self.create_subscription(Scene, TOPICS["scene"], self._on_scene, LATCHED_QOS)
-        self.create_subscription(PoseStamped, TOPICS["ee_pose"], self._on_pose, LOCKSTEP_QOS)
-        self.create_subscription(Twist, TOPICS["user_cmd"], self._on_user, LOCKSTEP_QOS)
+        self._cmd_pub = publisher(self, Twist, "robot_cmd", LOCKSTEP_QOS)
+        self._belief_pub = publisher(self, Belief, "belief", LOCKSTEP_QOS)
+        subscription(self, Scene, "scene", self._on_scene, LATCHED_QOS)
+        subscription(self, PoseStamped, "ee_pose", self._on_pose, LOCKSTEP_QOS)
+        subscription(self, Twist, "user_cmd", self._on_user, LOCKSTEP_QOS)
         self._policy: AssistancePolicy | None = None
         self._episode: int | None = None
         self._dt = 0.0

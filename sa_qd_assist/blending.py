@@ -14,6 +14,8 @@ aggressive ``alpha = 1 if conf >= 0.4 else 0``; timid ``alpha = clip(1.5 * (conf
 
 from __future__ import annotations
 
+import math
+from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -24,8 +26,9 @@ from sa_qd_assist.hindsight import (
     OBSTACLE_MARGIN,
     OBSTACLE_PUSH_SPEED,
     GoalEvaluator,
+    RawEvaluation,
     TickEvaluation,
-    check_act_inputs,
+    act_inputs,
     check_policy_params,
 )
 
@@ -55,17 +58,24 @@ def blend_alpha(confidence: float, mode: str) -> float:
     if mode not in BLEND_MODES:
         raise ValueError(f"mode: expected one of {BLEND_MODES}, got {mode!r}")
     c = float(confidence)
-    if not np.isfinite(c):
+    if not math.isfinite(c):
         raise ValueError(f"confidence: expected a finite value, got {confidence!r}")
     if mode == "aggressive":
         return 1.0 if c >= CONFIDENCE_THRESHOLD else 0.0
-    return float(np.clip(TIMID_SLOPE * (c - CONFIDENCE_THRESHOLD), 0.0, TIMID_MAX_ALPHA))
+    return min(max(TIMID_SLOPE * (c - CONFIDENCE_THRESHOLD), 0.0), TIMID_MAX_ALPHA)
 
 
 def confidence_of(probabilities: np.ndarray) -> float:
     """Top minus second probability of a (n,) distribution; 1.0 when n == 1."""
-    p = np.sort(np.asarray(probabilities, dtype=np.float64))[::-1]
-    return 1.0 if p.size == 1 else float(p[0] - p[1])
+    return _confidence(np.asarray(probabilities, dtype=np.float64).ravel().tolist())
+
+
+def _confidence(p: Sequence[float]) -> float:
+    """:func:`confidence_of` of a sequence of floats."""
+    if len(p) == 1:
+        return 1.0
+    top, second = sorted(p, reverse=True)[:2]
+    return top - second
 
 
 class BlendingPolicy:
@@ -105,6 +115,7 @@ class BlendingPolicy:
         self.name = name if name is not None else f"blend-{mode}"
         self._evaluator: GoalEvaluator | None = None
         self._predictor: GoalPredictor | None = None
+        self._last_raw: RawEvaluation | None = None
         self._last: TickEvaluation | None = None
         self._alpha = float("nan")
 
@@ -119,6 +130,7 @@ class BlendingPolicy:
             obstacle_push_speed=self.obstacle_push_speed,
         )
         self._predictor = GoalPredictor(self._evaluator.n_goals, max_prob=self.max_prob)
+        self._last_raw = None
         self._last = None
         self._alpha = float("nan")
 
@@ -140,13 +152,18 @@ class BlendingPolicy:
         """
         if self._evaluator is None or self._predictor is None:
             raise RuntimeError("act() called before reset(scene)")
-        p, q, u = check_act_inputs(ee_pos, ee_quat, user_twist, dt)
-        ev = self._evaluator.evaluate(p, q, u)
-        prob = self._predictor.update(ev.q_values, ev.values)
-        self._last = ev
-        robot = ev.actions[int(np.argmax(prob))] + self._evaluator.obstacle_push(p)
-        self._alpha = blend_alpha(confidence_of(prob), self.mode)
-        return np.asarray(self._alpha * robot + (1.0 - self._alpha) * u, dtype=np.float64)
+        p, q, u = act_inputs(ee_pos, ee_quat, user_twist, dt)
+        ev = self._evaluator._evaluate(p, q, u)
+        prob = self._predictor.update_lists(ev.q_values, ev.values)
+        self._last_raw, self._last = ev, None
+        robot = list(ev.actions[max(range(len(prob)), key=prob.__getitem__)])  # first most probable
+        push = self._evaluator._push(p)
+        if push is not None:
+            robot[0] += push[0]
+            robot[1] += push[1]
+            robot[2] += push[2]
+        alpha = self._alpha = blend_alpha(_confidence(prob), self.mode)
+        return np.array([alpha * r + (1.0 - alpha) * uj for r, uj in zip(robot, u, strict=True)], dtype=np.float64)
 
     @property
     def belief(self) -> np.ndarray:
@@ -163,4 +180,6 @@ class BlendingPolicy:
     @property
     def last_evaluation(self) -> TickEvaluation | None:
         """V, Q and per-goal actions of the last tick (None before the first ``act``)."""
+        if self._last is None and self._last_raw is not None:
+            self._last = self._last_raw.to_arrays()
         return self._last

@@ -25,11 +25,20 @@ reference's constant offset ``-LIN * DELTA / 2`` is dropped so that ``V(0) = 0``
 shift changes neither ``Q - V``, nor the gradient, nor which target has the lowest value.
 The switch applies to the translation and the rotation terms alike.
 
-All functions are vectorised: distances and angles broadcast, positions and quaternions
+All public functions are vectorised: distances and angles broadcast, positions and quaternions
 carry their coordinates on the last axis. Quaternions are ``(x, y, z, w)``.
+
+The per-tick code of the policies uses the scalar fast paths at the end of this module
+(:class:`HuberTerm`, :func:`rotate_quat_tuple`, :func:`rotation_vector_tuple`): plain Python
+floats and tuples, no input checks (the policies validate their inputs once, in ``act``), the
+same formulas evaluated in the same order as the vectorised functions, so the results agree
+with them to the last bit or two (numpy's SIMD ``arctan2`` / ``sin`` / ``cos`` may differ from
+:mod:`math`'s by an ulp).
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
@@ -190,7 +199,7 @@ def _check_quat(name: str, q) -> np.ndarray:
     q = np.asarray(q, dtype=np.float64)
     if q.shape[-1:] != (4,):
         raise ValueError(f"{name}: expected shape (..., 4) xyzw, got {q.shape}")
-    n = np.linalg.norm(q, axis=-1, keepdims=True)
+    n = np.sqrt(np.sum(q * q, axis=-1, keepdims=True))
     if np.any(n == 0.0):
         raise ValueError(f"{name}: expected a non-zero quaternion, got norm 0")
     return q / n
@@ -198,8 +207,10 @@ def _check_quat(name: str, q) -> np.ndarray:
 
 def quat_multiply(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Hamilton product ``a * b`` of (..., 4) xyzw quaternions -> (..., 4)."""
-    ax, ay, az, aw = np.moveaxis(np.asarray(a, dtype=np.float64), -1, 0)
-    bx, by, bz, bw = np.moveaxis(np.asarray(b, dtype=np.float64), -1, 0)
+    a = np.asarray(a, dtype=np.float64)
+    b = np.asarray(b, dtype=np.float64)
+    ax, ay, az, aw = a[..., 0], a[..., 1], a[..., 2], a[..., 3]
+    bx, by, bz, bw = b[..., 0], b[..., 1], b[..., 2], b[..., 3]
     return np.stack(
         [
             aw * bx + ax * bw + ay * bz - az * by,
@@ -222,7 +233,7 @@ def rotation_vector_between(q_from: np.ndarray, q_to: np.ndarray) -> np.ndarray:
     ``exp(r) * q_from = q_to``; (..., 4) xyzw inputs -> (..., 3)."""
     rel = quat_multiply(_check_quat("q_to", q_to), quat_conjugate(_check_quat("q_from", q_from)))
     rel = np.where(rel[..., 3:] < 0.0, -rel, rel)  # shortest way round
-    s = np.linalg.norm(rel[..., :3], axis=-1)
+    s = np.sqrt(np.sum(rel[..., :3] ** 2, axis=-1))
     angle = 2.0 * np.arctan2(s, rel[..., 3])
     safe = np.where(s > 0.0, s, 1.0)
     return np.where((s > 0.0)[..., None], rel[..., :3] * (angle / safe)[..., None], 0.0)
@@ -230,7 +241,8 @@ def rotation_vector_between(q_from: np.ndarray, q_to: np.ndarray) -> np.ndarray:
 
 def quaternion_angle(q1: np.ndarray, q2: np.ndarray) -> np.ndarray:
     """Angle [rad] in [0, pi] of the relative rotation between (..., 4) xyzw quaternions."""
-    return np.linalg.norm(rotation_vector_between(q1, q2), axis=-1)
+    r = rotation_vector_between(q1, q2)
+    return np.sqrt(np.sum(r * r, axis=-1))
 
 
 def rotate_quat(q: np.ndarray, omega: np.ndarray, duration: float) -> np.ndarray:
@@ -269,3 +281,117 @@ def damping_factor(x, limit: float) -> np.ndarray:
     """Action scale ``min(1, x / limit)`` for a distance or angle ``x`` (array-like)."""
     x = np.asarray(x, dtype=np.float64)
     return np.minimum(1.0, x / limit)
+
+
+# --------------------------------------------------------------------------- scalar fast paths
+# Used once per target and control tick by the policies: Python floats and tuples (much faster
+# than numpy on 3- and 4-vectors), no input checks. Same formulas, same evaluation order as the
+# vectorised functions above.
+
+
+class HuberTerm:
+    """Scalar per-step cost, value and slope of one term (translation or rotation).
+
+    Args:
+        lin, delta, add: the term's constants (``*_LINEAR_MULTIPLIER``, ``*_DELTA_SWITCH``,
+            ``*_CONSTANT_ADD``).
+        scale: overall factor (1 for translation, ``ROTATION_MULTIPLIER`` for rotation).
+        linear: keep the near-goal linear zone.
+        apply_time: factor of the per-step cost [s].
+    """
+
+    __slots__ = ("_add", "_delta", "_far_cost", "_far_slope", "_half_quad", "_lin", "_linear", "_quad",
+                 "_scale", "_sub", "_time")
+
+    def __init__(self, lin: float, delta: float, add: float, scale: float, *, linear: bool,
+                 apply_time: float) -> None:
+        self._lin, self._delta, self._add, self._scale = lin, delta, add, scale
+        self._linear = bool(linear)
+        self._time = apply_time
+        self._quad = lin / delta
+        self._half_quad = (lin / delta) / 2.0
+        self._sub = lin * delta * 0.5
+        self._far_cost = scale * (apply_time * (lin + add))
+        self._far_slope = scale * (lin + add)
+
+    def value(self, x: float) -> float:
+        """Cost-to-go at ``x`` >= 0 (distance [m] or angle [rad])."""
+        if not self._linear:
+            return self._scale * ((self._lin + self._add) * x)
+        if x <= self._delta:
+            return self._scale * (self._half_quad * (x * x) + self._add * x)
+        return self._scale * (self._lin * x - self._sub + self._add * x)
+
+    def cost(self, x: float) -> float:
+        """Per-step cost at ``x`` >= 0."""
+        if not self._linear or x > self._delta:
+            return self._far_cost
+        return self._scale * (self._time * (self._quad * x + self._add))
+
+    def slope(self, x: float) -> float:
+        """dV/dx at ``x`` >= 0."""
+        if not self._linear or x > self._delta:
+            return self._far_slope
+        return self._scale * (self._quad * x + self._add)
+
+
+def translation_term(*, linear: bool = True, apply_time: float = ACTION_APPLY_TIME) -> HuberTerm:
+    """Scalar version of :func:`translation_cost` / ``_value`` / ``_value_slope``."""
+    return HuberTerm(TRANSLATION_LINEAR_MULTIPLIER, TRANSLATION_DELTA_SWITCH, TRANSLATION_CONSTANT_ADD, 1.0,
+                     linear=linear, apply_time=apply_time)
+
+
+def rotation_term(*, linear: bool = True, apply_time: float = ACTION_APPLY_TIME) -> HuberTerm:
+    """Scalar version of :func:`rotation_cost` / ``_value`` / ``_value_slope``."""
+    return HuberTerm(ROTATION_LINEAR_MULTIPLIER, ROTATION_DELTA_SWITCH, ROTATION_CONSTANT_ADD,
+                     ROTATION_MULTIPLIER, linear=linear, apply_time=apply_time)
+
+
+Quat = tuple[float, float, float, float]
+
+
+def quat_multiply_tuple(a: Quat, b: Quat) -> Quat:
+    """Hamilton product ``a * b`` of xyzw quaternions given as 4-tuples of floats."""
+    ax, ay, az, aw = a
+    bx, by, bz, bw = b
+    return (
+        aw * bx + ax * bw + ay * bz - az * by,
+        aw * by - ax * bz + ay * bw + az * bx,
+        aw * bz + ax * by - ay * bx + az * bw,
+        aw * bw - ax * bx - ay * by - az * bz,
+    )
+
+
+def rotate_quat_tuple(q: Quat, omega: tuple[float, float, float], duration: float) -> Quat:
+    """Scalar :func:`rotate_quat`: ``exp(omega * duration) * q`` for a unit xyzw 4-tuple ``q``
+    and a base-frame angular velocity ``omega`` [rad/s] (3-tuple), ``duration`` [s]."""
+    rx, ry, rz = omega[0] * duration, omega[1] * duration, omega[2] * duration
+    angle = math.sqrt(rx * rx + ry * ry + rz * rz)
+    if angle == 0.0:
+        return q
+    s = math.sin(angle / 2.0)
+    dq = ((rx / angle) * s, (ry / angle) * s, (rz / angle) * s, math.cos(angle / 2.0))
+    x, y, z, w = quat_multiply_tuple(dq, q)
+    n = math.sqrt(x * x + y * y + z * z + w * w)
+    return (x / n, y / n, z / n, w / n)
+
+
+def rotation_vector_tuple(q_to: Quat, q_from_conj: Quat) -> tuple[float, float, float, float]:
+    """Scalar :func:`rotation_vector_between` and :func:`quaternion_angle`.
+
+    Args:
+        q_to: unit target orientation, xyzw 4-tuple.
+        q_from_conj: conjugate ``(-x, -y, -z, w)`` of the unit start orientation.
+    Returns:
+        ``(rx, ry, rz, theta)``: the base-frame rotation vector (axis * angle [rad]) taking the
+        start to ``q_to`` and its norm ``theta`` in [0, pi].
+    """
+    x, y, z, w = quat_multiply_tuple(q_to, q_from_conj)
+    if w < 0.0:  # shortest way round
+        x, y, z, w = -x, -y, -z, -w
+    s = math.sqrt(x * x + y * y + z * z)
+    if not s > 0.0:
+        return 0.0, 0.0, 0.0, 0.0
+    f = 2.0 * math.atan2(s, w) / s
+    rx, ry, rz = x * f, y * f, z * f
+    return rx, ry, rz, math.sqrt(rx * rx + ry * ry + rz * rz)

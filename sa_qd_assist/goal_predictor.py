@@ -1,16 +1,36 @@
-"""Goal prediction of the hindsight-optimization reference (Boltzmann likelihood, beta = 1)."""
+"""Goal prediction of the hindsight-optimization reference (Boltzmann likelihood, beta = 1).
+
+The state is a handful of log probabilities (one per goal, at most 3 in sa-qd), updated every
+control tick, so it is kept as a list of Python floats and updated with :mod:`math` (numpy's
+per-call overhead dominates at this size); the public properties return numpy arrays.
+"""
 
 from __future__ import annotations
+
+import math
+from collections.abc import Sequence
 
 import numpy as np
 
 #: Reference cap on any goal's probability.
 MAX_PROB_ANY_GOAL: float = 0.99
 
+_LOG2: float = math.log(2.0)
 
-def _logsumexp(x: np.ndarray) -> float:
-    m = float(np.max(x))
-    return m + float(np.log(np.sum(np.exp(x - m))))
+
+def _logsumexp(x: Sequence[float]) -> float:
+    m = max(x)
+    return m + math.log(sum([math.exp(v - m) for v in x]))
+
+
+def _logaddexp(x: float, y: float) -> float:
+    """``log(exp(x) + exp(y))``, evaluated as ``numpy.logaddexp`` does."""
+    if x == y:
+        return x + _LOG2
+    d = x - y
+    if d > 0.0:
+        return x + math.log1p(math.exp(-d))
+    return y + math.log1p(math.exp(d))
 
 
 class GoalPredictor:
@@ -36,7 +56,9 @@ class GoalPredictor:
             raise ValueError(f"max_prob: expected in [0.5, 1], got {max_prob!r}")
         self._n = int(n_goals)
         self._max_prob = float(max_prob)
-        self._log_p = np.empty(self._n, dtype=np.float64)
+        self._log_max = float(np.log(self._max_prob))
+        self._log_p: list[float] = []  # (n_goals,) log probabilities
+        self._p: list[float] = []  # (n_goals,) their exp
         self.reset()
 
     @property
@@ -51,17 +73,26 @@ class GoalPredictor:
 
     def reset(self) -> None:
         """Back to the uniform prior, log p = log(1 / n_goals)."""
-        self._log_p[:] = -np.log(self._n)
+        self._set([-float(np.log(self._n))] * self._n)
+
+    def _set(self, log_p: list[float]) -> None:
+        self._log_p = log_p
+        self._p = [math.exp(v) for v in log_p]
 
     @property
     def log_probabilities(self) -> np.ndarray:
         """(n_goals,) log probabilities (a copy)."""
-        return self._log_p.copy()
+        return np.array(self._log_p)
 
     @property
     def probabilities(self) -> np.ndarray:
         """(n_goals,) probabilities summing to 1 (a copy)."""
-        return np.exp(self._log_p)
+        return np.array(self._p)
+
+    @property
+    def probability_list(self) -> list[float]:
+        """(n_goals,) probabilities as a list of floats (a copy; same values as ``probabilities``)."""
+        return list(self._p)
 
     def update(self, q_values: np.ndarray, v_values: np.ndarray) -> np.ndarray:
         """One Bayesian update.
@@ -81,19 +112,35 @@ class GoalPredictor:
                 raise ValueError(f"{name}: expected shape ({self._n},), got {a.shape}")
             if not np.all(np.isfinite(a)):
                 raise ValueError(f"{name}: expected finite values, got {a}")
-        log_p = self._log_p - (q - v)
-        log_p -= _logsumexp(log_p)
-        self._log_p = self._clip(log_p)
+        self._update(q.tolist(), v.tolist())
         return self.probabilities
 
-    def _clip(self, log_p: np.ndarray) -> np.ndarray:
+    def update_lists(self, q_values: Sequence[float], v_values: Sequence[float]) -> list[float]:
+        """:meth:`update` for per-tick callers: (n_goals,) sequences of floats, shapes not checked.
+
+        Returns:
+            (n_goals,) updated probabilities as a list of floats.
+        Raises:
+            ValueError: non-finite values.
+        """
+        for name, a in (("q_values", q_values), ("v_values", v_values)):
+            if not all(map(math.isfinite, a)):
+                raise ValueError(f"{name}: expected finite values, got {np.asarray(a)}")
+        self._update(q_values, v_values)
+        return list(self._p)
+
+    def _update(self, q_values: Sequence[float], v_values: Sequence[float]) -> None:
+        log_p = [lp - (q - v) for lp, q, v in zip(self._log_p, q_values, v_values, strict=True)]
+        norm = _logsumexp(log_p)
+        self._set(self._clip([lp - norm for lp in log_p]))
+
+    def _clip(self, log_p: list[float]) -> list[float]:
         if self._n == 1:
-            return np.zeros(1)
-        i = int(np.argmax(log_p))
-        log_max = np.log(self._max_prob)
-        if log_p[i] <= log_max:
+            return [0.0]
+        i = max(range(self._n), key=log_p.__getitem__)  # first maximum, as numpy.argmax
+        if log_p[i] <= self._log_max:
             return log_p
-        excess = float(np.exp(log_p[i])) - self._max_prob
-        out = np.logaddexp(log_p, np.log(excess / (self._n - 1)))
-        out[i] = log_max
+        log_share = math.log((math.exp(log_p[i]) - self._max_prob) / (self._n - 1))
+        out = [_logaddexp(lp, log_share) for lp in log_p]
+        out[i] = self._log_max
         return out

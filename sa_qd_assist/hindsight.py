@@ -19,7 +19,7 @@ Obstacle-aware (``obstacle_aware=True`` and ``scene.obstacle_center`` is not Non
 length of the shortest path around the sphere (:func:`obstacle_path.shortest_path_length`) and
 the translation action points along :func:`obstacle_path.next_direction`, both from the
 position after the user's action; the path avoids the sphere of ``scene.obstacle_radius``
-inflated by ``obstacle_path.DEFAULT_MARGIN`` (0.01 m, that module's default). In addition a
+inflated by ``obstacle_path.DEFAULT_MARGIN`` (0.02 m, that module's default). In addition a
 potential-field push away from the centre is added when the end effector is within
 ``radius + obstacle_margin`` (default 0.02 m) of the centre, at the speed
 ``obstacle_push_speed * clip((radius + margin - dist) / margin, 0, 1)`` (default up to
@@ -29,16 +29,25 @@ end-effector position.
 The reference applies its per-step cost and apply time per control tick regardless of the
 tick's length, so ``dt`` does not enter the computation (it is checked, > 0): the evidence per
 second grows with the control rate (40 Hz in the reference teleop).
+
+Speed: ``act`` runs 10^6-10^7 times per search, on 1-3 goals of 1-3 targets, so the per-tick
+path works on Python floats and tuples (numpy's per-call overhead dominates on 3- and
+4-vectors): the inputs are validated once, in ``act`` (:func:`act_inputs`), the targets,
+their normalised quaternions and the cost constants are prepared once per episode, in
+``reset`` (:class:`GoalEvaluator`), and the scalar fast paths of :mod:`sa_qd_assist.costs` and
+:mod:`sa_qd_assist.obstacle_path` evaluate the same formulas in the same order as their
+vectorised counterparts. :class:`TickEvaluation` arrays are only built when asked for.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
-from sa_qd_assist import costs
+from sa_qd_assist import costs, obstacle_path
 from sa_qd_assist.goal_predictor import MAX_PROB_ANY_GOAL, GoalPredictor
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -47,6 +56,11 @@ if TYPE_CHECKING:  # pragma: no cover
 #: Default potential-field margin outside the obstacle sphere [m] and its top speed [m/s].
 OBSTACLE_MARGIN: float = 0.02
 OBSTACLE_PUSH_SPEED: float = 0.05
+
+
+Vec3 = tuple[float, float, float]
+Quat = tuple[float, float, float, float]
+Twist = tuple[float, float, float, float, float, float]
 
 
 def _as_vec(name: str, x: np.ndarray, n: int) -> np.ndarray:
@@ -58,6 +72,36 @@ def _as_vec(name: str, x: np.ndarray, n: int) -> np.ndarray:
     return a
 
 
+def _as_floats(name: str, x: np.ndarray, n: int) -> tuple[float, ...]:
+    """``x`` as a tuple of ``n`` finite Python floats (the checks of :func:`_as_vec`)."""
+    a = np.asarray(x, dtype=np.float64)
+    if a.shape != (n,):
+        raise ValueError(f"{name}: expected shape ({n},), got {a.shape}")
+    out = tuple(a.tolist())
+    if not all(map(math.isfinite, out)):
+        raise ValueError(f"{name}: expected finite values, got {a}")
+    return out
+
+
+def act_inputs(ee_pos, ee_quat, user_twist, dt) -> tuple[Vec3, Quat, Twist]:
+    """Validate ``act`` arguments, as :func:`check_act_inputs`, into tuples of Python floats.
+
+    Returns:
+        ee_pos (3,), ee_quat (4,) normalised, user_twist (6,).
+    Raises:
+        ValueError: bad shape, non-finite values, a zero quaternion or dt <= 0.
+    """
+    p = _as_floats("ee_pos", ee_pos, 3)
+    q = _as_floats("ee_quat", ee_quat, 4)
+    n = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
+    if n == 0.0:
+        raise ValueError("ee_quat: expected a non-zero quaternion, got norm 0")
+    u = _as_floats("user_twist", user_twist, 6)
+    if not (math.isfinite(dt) and dt > 0):
+        raise ValueError(f"dt: expected a finite value > 0 [s], got {dt!r}")
+    return p, (q[0] / n, q[1] / n, q[2] / n, q[3] / n), u
+
+
 def check_act_inputs(ee_pos, ee_quat, user_twist, dt) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Validate ``act`` arguments.
 
@@ -66,14 +110,8 @@ def check_act_inputs(ee_pos, ee_quat, user_twist, dt) -> tuple[np.ndarray, np.nd
     Raises:
         ValueError: bad shape, non-finite values, a zero quaternion or dt <= 0.
     """
-    p = _as_vec("ee_pos", ee_pos, 3)
-    q = _as_vec("ee_quat", ee_quat, 4)
-    if np.linalg.norm(q) == 0.0:
-        raise ValueError("ee_quat: expected a non-zero quaternion, got norm 0")
-    u = _as_vec("user_twist", user_twist, 6)
-    if not (np.isfinite(dt) and dt > 0):
-        raise ValueError(f"dt: expected a finite value > 0 [s], got {dt!r}")
-    return p, q / np.linalg.norm(q), u
+    p, q, u = act_inputs(ee_pos, ee_quat, user_twist, dt)
+    return np.array(p), np.array(q), np.array(u)
 
 
 @dataclass(frozen=True)
@@ -91,6 +129,29 @@ class TickEvaluation:
     q_values: np.ndarray
     actions: np.ndarray
     best_targets: np.ndarray
+
+
+class RawEvaluation(NamedTuple):
+    """:class:`TickEvaluation` as Python lists (what the per-tick path passes around).
+
+    Attributes:
+        values, q_values: (n_goals,) floats. actions: (n_goals,) 6-tuples [m/s, rad/s].
+        best_targets: (n_goals,) ints.
+    """
+
+    values: list[float]
+    q_values: list[float]
+    actions: list[Twist]
+    best_targets: list[int]
+
+    def to_arrays(self) -> TickEvaluation:
+        """The same evaluation as numpy arrays."""
+        return TickEvaluation(
+            np.array(self.values, dtype=np.float64),
+            np.array(self.q_values, dtype=np.float64),
+            np.array(self.actions, dtype=np.float64).reshape(len(self.actions), 6),
+            np.array(self.best_targets, dtype=np.int64),
+        )
 
 
 class GoalEvaluator:
@@ -120,8 +181,9 @@ class GoalEvaluator:
         goals = tuple(scene.goals)
         if len(goals) < 1:
             raise ValueError("scene.goals: expected at least 1 goal, got 0")
-        self._targets: list[np.ndarray] = []
-        self._quats: list[np.ndarray] = []
+        #: per goal, its targets as (position 3-tuple [m], unit xyzw quaternion 4-tuple): the
+        #: per-episode constants of the scalar per-tick path
+        self._goal_targets: list[list[tuple[Vec3, Quat]]] = []
         for i, g in enumerate(goals):
             t = np.asarray(g.targets, dtype=np.float64)
             q = np.asarray(g.target_quats, dtype=np.float64)
@@ -133,8 +195,9 @@ class GoalEvaluator:
                 raise ValueError(
                     f"scene.goals[{i}].target_quats: expected ({t.shape[0]}, 4), got {q.shape}"
                 )
-            self._targets.append(t)
-            self._quats.append(q / np.linalg.norm(q, axis=1, keepdims=True))
+            q = q / np.linalg.norm(q, axis=1, keepdims=True)
+            q = q / np.sqrt(np.sum(q * q, axis=1, keepdims=True))  # again, as rotation_vector_between did per tick
+            self._goal_targets.append([(tuple(tk), tuple(qk)) for tk, qk in zip(t.tolist(), q.tolist(), strict=True)])
         self.n_goals = len(goals)
         self.linear = bool(linear)
         self.apply_time = float(action_apply_time)
@@ -146,28 +209,102 @@ class GoalEvaluator:
         self.use_obstacle = bool(obstacle_aware) and self.obstacle_center is not None
         self.margin = float(obstacle_margin)
         self.push_speed = float(obstacle_push_speed)
-        if self.use_obstacle:
-            from sa_qd_assist import obstacle_path  # imported only when needed
+        self._trans = costs.translation_term(linear=self.linear, apply_time=self.apply_time)
+        self._rot = costs.rotation_term(linear=self.linear, apply_time=self.apply_time)
+        self._center: Vec3 | None = None
+        if self.obstacle_center is not None:
+            self._center = tuple(self.obstacle_center.tolist())
+        #: sphere radius inflated by the path margin (obstacle_path's default) [m]
+        self._path_radius = self.obstacle_radius + float(obstacle_path.DEFAULT_MARGIN)
 
-            self._path = obstacle_path
+    # -- per tick, scalar
+    def _evaluate(self, p: Vec3, q: Quat, u: Twist) -> RawEvaluation:
+        """V, Q and action of every goal for one tick (already validated inputs, see
+        :func:`act_inputs`): ``p`` (3,) [m], ``q`` (4,) unit xyzw, ``u`` (6,) [m/s, rad/s]."""
+        T = self.apply_time
+        trans, rot = self._trans, self._rot
+        use_obstacle, center, path_radius = self.use_obstacle, self._center, self._path_radius
+        pa = (p[0] + u[0] * T, p[1] + u[1] * T, p[2] + u[2] * T)  # after the user's action
+        qa = costs.rotate_quat_tuple(q, (u[3], u[4], u[5]), T)
+        q_conj = (-q[0], -q[1], -q[2], q[3])
+        qa_conj = (-qa[0], -qa[1], -qa[2], qa[3])
+        values: list[float] = []
+        q_values: list[float] = []
+        actions: list[Twist] = []
+        best_targets: list[int] = []
+        for targets in self._goal_targets:
+            best_v = 0.0
+            for k, (t, tq) in enumerate(targets):
+                # V at the current state
+                if use_obstacle:
+                    d_now = obstacle_path.fast_path(p, t, center, path_radius).length()
+                else:
+                    dx, dy, dz = t[0] - p[0], t[1] - p[1], t[2] - p[2]
+                    d_now = math.sqrt(dx * dx + dy * dy + dz * dz)
+                th_now = costs.rotation_vector_tuple(tq, q_conj)[3]
+                v = trans.value(d_now) + rot.value(th_now)
+                if k > 0 and not v < best_v:  # the first target with the lowest V wins (numpy.argmin)
+                    continue
+                # Q (and, below, the action) from the state after the user's action: best target only
+                path_after = None
+                if use_obstacle:
+                    path_after = obstacle_path.fast_path(pa, t, center, path_radius)
+                    d_after = path_after.length()
+                else:
+                    dx, dy, dz = t[0] - pa[0], t[1] - pa[1], t[2] - pa[2]
+                    d_after = math.sqrt(dx * dx + dy * dy + dz * dz)
+                r_after = costs.rotation_vector_tuple(tq, qa_conj)
+                th_after = r_after[3]
+                qv = trans.cost(d_now) + rot.cost(th_now) + trans.value(d_after) + rot.value(th_after)
+                best_v, best_q, best_k = v, qv, k
+                best = (t, d_after, r_after, path_after)
+            t, d_after, (rx, ry, rz, th_after), path_after = best
+            # translation: -grad V = V'(d) * (direction towards the target), / 40, damped
+            if use_obstacle:
+                ux, uy, uz = path_after.direction()
+            else:
+                dx, dy, dz = t[0] - pa[0], t[1] - pa[1], t[2] - pa[2]
+                n = math.sqrt(dx * dx + dy * dy + dz * dz)
+                ux, uy, uz = (dx / n, dy / n, dz / n) if n > 0.0 else (0.0, 0.0, 0.0)
+            gain = trans.slope(d_after) / costs.ROBOT_TRANSLATION_COST_MULTIPLIER
+            damp = min(1.0, d_after / costs.TRANSLATION_DAMPING_DISTANCE)
+            # rotation: -grad V = V'(theta) * (axis towards the target orientation), / 0.05, damped
+            if th_after > 0.0:
+                ax, ay, az = rx / th_after, ry / th_after, rz / th_after
+            else:
+                ax = ay = az = 0.0
+            slope = rot.slope(th_after)
+            rot_damp = min(1.0, th_after / costs.ROTATION_DAMPING_ANGLE)
+            m = costs.ROBOT_ROTATION_COST_MULTIPLIER
+            actions.append((
+                gain * ux * damp, gain * uy * damp, gain * uz * damp,
+                slope * ax / m * rot_damp, slope * ay / m * rot_damp, slope * az / m * rot_damp,
+            ))
+            values.append(best_v)
+            q_values.append(best_q)
+            best_targets.append(best_k)
+        return RawEvaluation(values, q_values, actions, best_targets)
 
-    # -- translation distance and direction (Euclidean or around the sphere)
-    def _distances(self, pos: np.ndarray, targets: np.ndarray) -> np.ndarray:
+    def _push(self, p: Vec3) -> Vec3 | None:
+        """Potential-field translation [m/s] at ``p`` (3-tuple); None when there is none."""
         if not self.use_obstacle:
-            return np.linalg.norm(targets - pos, axis=1)
-        c, r = self.obstacle_center, self.obstacle_radius
-        return np.array([float(self._path.shortest_path_length(pos, t, c, r)) for t in targets])
-
-    def _direction(self, pos: np.ndarray, target: np.ndarray) -> np.ndarray:
-        if not self.use_obstacle:
-            diff = target - pos
-            n = float(np.linalg.norm(diff))
-            return diff / n if n > 0.0 else np.zeros(3)
-        return np.asarray(
-            self._path.next_direction(pos, target, self.obstacle_center, self.obstacle_radius),
-            dtype=np.float64,
+            return None
+        c = self._center
+        diff = (p[0] - c[0], p[1] - c[1], p[2] - c[2])
+        dist = math.sqrt(diff[0] * diff[0] + diff[1] * diff[1] + diff[2] * diff[2])
+        if dist >= self.obstacle_radius + self.margin:
+            return None
+        if dist == 0.0:
+            diff, dist = (0.0, 0.0, 1.0), 1.0  # at the centre: push up (arbitrary, fixed)
+        gain = (
+            min(1.0, (self.obstacle_radius + self.margin - dist) / self.margin)
+            if self.margin > 0
+            else 1.0
         )
+        k = self.push_speed * gain
+        return (k * diff[0] / dist, k * diff[1] / dist, k * diff[2] / dist)
 
+    # -- array interface
     def evaluate(
         self, ee_pos: np.ndarray, ee_quat: np.ndarray, user_twist: np.ndarray
     ) -> TickEvaluation:
@@ -177,62 +314,19 @@ class GoalEvaluator:
             ee_pos: (3,) [m]; ee_quat: (4,) unit xyzw; user_twist: (6,) [m/s, rad/s]; all
                 already validated (see :func:`check_act_inputs`).
         """
-        lin, T = self.linear, self.apply_time
-        pos_after = ee_pos + user_twist[:3] * T
-        quat_after = costs.rotate_quat(ee_quat, user_twist[3:], T)
-        values = np.empty(self.n_goals)
-        q_values = np.empty(self.n_goals)
-        actions = np.zeros((self.n_goals, 6))
-        best = np.empty(self.n_goals, dtype=np.int64)
-        for g, (targets, quats) in enumerate(zip(self._targets, self._quats, strict=True)):
-            d_now = self._distances(ee_pos, targets)
-            d_after = self._distances(pos_after, targets)
-            th_now = costs.quaternion_angle(ee_quat, quats)
-            th_after = costs.quaternion_angle(quat_after, quats)
-            v = costs.translation_value(d_now, linear=lin) + costs.rotation_value(
-                th_now, linear=lin
-            )
-            q = (
-                costs.translation_cost(d_now, linear=lin, apply_time=T)
-                + costs.rotation_cost(th_now, linear=lin, apply_time=T)
-                + costs.translation_value(d_after, linear=lin)
-                + costs.rotation_value(th_after, linear=lin)
-            )
-            k = int(np.argmin(v))
-            best[g], values[g], q_values[g] = k, v[k], q[k]
-            # translation: -grad V = V'(d) * (direction towards the target), / 40, damped
-            da = float(d_after[k])
-            trans = (
-                float(costs.translation_value_slope(da, linear=lin))
-                / costs.ROBOT_TRANSLATION_COST_MULTIPLIER
-            ) * self._direction(pos_after, targets[k])
-            trans *= float(costs.damping_factor(da, costs.TRANSLATION_DAMPING_DISTANCE))
-            # rotation: -grad V / 0.05, damped
-            rot = (
-                -costs.rotation_value_gradient(quat_after, quats[k], linear=lin)
-                / costs.ROBOT_ROTATION_COST_MULTIPLIER
-            )
-            rot *= float(costs.damping_factor(th_after[k], costs.ROTATION_DAMPING_ANGLE))
-            actions[g, :3], actions[g, 3:] = trans, rot
-        return TickEvaluation(values, q_values, actions, best)
+        raw = self._evaluate(
+            tuple(np.asarray(ee_pos, dtype=np.float64).tolist()),
+            tuple(np.asarray(ee_quat, dtype=np.float64).tolist()),
+            tuple(np.asarray(user_twist, dtype=np.float64).tolist()),
+        )
+        return raw.to_arrays()
 
     def obstacle_push(self, ee_pos: np.ndarray) -> np.ndarray:
         """(6,) potential-field twist away from the sphere's centre [m/s]; zeros without one."""
         out = np.zeros(6)
-        if not self.use_obstacle:
-            return out
-        diff = ee_pos - self.obstacle_center
-        dist = float(np.linalg.norm(diff))
-        if dist >= self.obstacle_radius + self.margin:
-            return out
-        if dist == 0.0:
-            diff, dist = np.array([0.0, 0.0, 1.0]), 1.0  # at the centre: push up (arbitrary, fixed)
-        gain = (
-            min(1.0, (self.obstacle_radius + self.margin - dist) / self.margin)
-            if self.margin > 0
-            else 1.0
-        )
-        out[:3] = self.push_speed * gain * diff / dist
+        push = self._push(tuple(np.asarray(ee_pos, dtype=np.float64).tolist()))
+        if push is not None:
+            out[:3] = push
         return out
 
 
@@ -273,6 +367,7 @@ class HindsightPolicy:
         self.name = name if name is not None else ("ho" if self.linear else "ho-nolinear")
         self._evaluator: GoalEvaluator | None = None
         self._predictor: GoalPredictor | None = None
+        self._last_raw: RawEvaluation | None = None
         self._last: TickEvaluation | None = None
 
     def reset(self, scene: Scene) -> None:
@@ -286,6 +381,7 @@ class HindsightPolicy:
             obstacle_push_speed=self.obstacle_push_speed,
         )
         self._predictor = GoalPredictor(self._evaluator.n_goals, max_prob=self.max_prob)
+        self._last_raw = None
         self._last = None
 
     def act(
@@ -306,13 +402,22 @@ class HindsightPolicy:
         """
         if self._evaluator is None or self._predictor is None:
             raise RuntimeError("act() called before reset(scene)")
-        p, q, u = check_act_inputs(ee_pos, ee_quat, user_twist, dt)
-        ev = self._evaluator.evaluate(p, q, u)
-        self._predictor.update(ev.q_values, ev.values)
-        self._last = ev
-        prob = self._predictor.probabilities
-        twist = prob @ ev.actions / prob.sum() + u + self._evaluator.obstacle_push(p)
-        return np.asarray(twist, dtype=np.float64)
+        p, q, u = act_inputs(ee_pos, ee_quat, user_twist, dt)
+        ev = self._evaluator._evaluate(p, q, u)
+        prob = self._predictor.update_lists(ev.q_values, ev.values)
+        self._last_raw, self._last = ev, None
+        # sum_g p(g) a_g / sum_g p(g) + user twist (+ obstacle push)
+        total = sum(prob)
+        twist = [
+            sum([pg * a for pg, a in zip(prob, column, strict=True)]) / total + uj
+            for column, uj in zip(zip(*ev.actions, strict=True), u, strict=True)
+        ]
+        push = self._evaluator._push(p)
+        if push is not None:
+            twist[0] += push[0]
+            twist[1] += push[1]
+            twist[2] += push[2]
+        return np.array(twist, dtype=np.float64)
 
     @property
     def belief(self) -> np.ndarray:
@@ -329,6 +434,8 @@ class HindsightPolicy:
     @property
     def last_evaluation(self) -> TickEvaluation | None:
         """V, Q and per-goal actions of the last tick (None before the first ``act``)."""
+        if self._last is None and self._last_raw is not None:
+            self._last = self._last_raw.to_arrays()
         return self._last
 
 

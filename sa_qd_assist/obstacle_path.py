@@ -29,16 +29,22 @@ within the margin) are first moved radially onto its surface; the radial segment
 of the path and of its length, and the direction there points radially outwards.
 
 All positions are (3,) arrays [m] in one common frame (the base frame in sa-qd).
+
+The geometry is computed once, on tuples of Python floats (:class:`_Path`; numpy's per-call
+overhead dominates for single 3-vectors). The public functions validate their arguments and
+use it; :func:`fast_path` is the unchecked entry the policies call at every control tick.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
 __all__ = [
     "DEFAULT_MARGIN",
+    "fast_path",
     "next_direction",
     "points_along_path",
     "shortest_path",
@@ -65,21 +71,137 @@ def _vec3(value: object, name: str) -> np.ndarray:
     return arr
 
 
-def _unit(v: np.ndarray) -> np.ndarray:
-    return v / np.linalg.norm(v)
+# --------------------------------------------------------------------------- scalar 3-vectors
+# The geometry works on tuples of 3 Python floats: much faster than numpy for single points,
+# which is what the policies evaluate at every control tick.
+
+Vec3 = tuple[float, float, float]
 
 
-def _perpendicular(e1: np.ndarray) -> np.ndarray:
+def _sub(a: Vec3, b: Vec3) -> Vec3:
+    return (a[0] - b[0], a[1] - b[1], a[2] - b[2])
+
+
+def _norm(v: Vec3) -> float:
+    return math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+
+
+def _scaled_unit(v: Vec3, scale: float = 1.0) -> Vec3:
+    """``scale * v / |v|`` (v non-zero)."""
+    n = _norm(v)
+    return (scale * (v[0] / n), scale * (v[1] / n), scale * (v[2] / n))
+
+
+def _perpendicular(e1: Vec3) -> Vec3:
     """Unit vector perpendicular to unit ``e1``: ``z_hat x e1`` (horizontal) or ``x_hat x e1``."""
-    p = np.cross(np.array([0.0, 0.0, 1.0]), e1)
-    if np.linalg.norm(p) < 1e-6:
-        p = np.cross(np.array([1.0, 0.0, 0.0]), e1)
-    return _unit(p)
+    p = (-e1[1], e1[0], 0.0)
+    if _norm(p) < 1e-6:
+        p = (0.0, -e1[2], e1[1])
+    return _scaled_unit(p)
+
+
+def _project_out(p: Vec3, toward: Vec3, c: Vec3, r: float) -> Vec3:
+    """``p`` moved radially onto the sphere (c, r) if it lies inside, else ``p``."""
+    v = _sub(p, c)
+    if _norm(v) >= r - _EPS:
+        return p
+    if _norm(v) < _EPS:  # at the centre: leave towards the other end (or along +x)
+        w = _sub(toward, c)
+        v = w if _norm(w) > _EPS else (1.0, 0.0, 0.0)
+    u = _scaled_unit(v, r)
+    return (c[0] + u[0], c[1] + u[1], c[2] + u[2])
+
+
+class _Path:
+    """Resolved path (scalar): a -> a_s (radial, maybe empty) -> [tangent, arc, tangent] -> b_s -> b.
+
+    Args:
+        a, b: (3,) end points [m]; c: (3,) sphere centre [m]; r: inflated radius [m], > 0.
+            Not checked (see :func:`_plan` for the checked entry).
+    Attributes:
+        a_s, b_s: the end points moved out of the inflated sphere (== a, b when outside).
+        wraps: the straight segment a_s - b_s is blocked.
+        e1, e2: in-plane unit basis, a_s - c along e1, b_s at angle theta towards e2.
+        phi_a, phi_b: angles of the tangent points from e1 (phi_b > phi_a when wrapping).
+    """
+
+    __slots__ = ("a", "a_s", "b", "b_s", "c", "e1", "e2", "phi_a", "phi_b", "r", "wraps")
+
+    def __init__(self, a: Vec3, b: Vec3, c: Vec3, r: float) -> None:
+        a_s = _project_out(a, b, c, r)
+        b_s = _project_out(b, a_s, c, r)
+        va, vb = _sub(a_s, c), _sub(b_s, c)
+        ra, rb = _norm(va), _norm(vb)
+        e1 = (va[0] / ra, va[1] / ra, va[2] / ra)
+        along = vb[0] * e1[0] + vb[1] * e1[1] + vb[2] * e1[2]
+        perp = (vb[0] - along * e1[0], vb[1] - along * e1[1], vb[2] - along * e1[2])
+        theta = math.acos(min(max(along / rb, -1.0), 1.0))
+        self.e2 = _scaled_unit(perp) if _norm(perp) > _EPS * max(rb, 1.0) else _perpendicular(e1)
+        alpha = math.acos(min(r / ra, 1.0))
+        beta = math.acos(min(r / rb, 1.0))
+        self.a, self.b, self.c, self.r = a, b, c, r
+        self.a_s, self.b_s, self.e1 = a_s, b_s, e1
+        self.wraps = theta > alpha + beta + 1e-12
+        self.phi_a, self.phi_b = alpha, theta - beta
+
+    def arc_point(self, phi: float) -> Vec3:
+        """Point of the inflated circle at angle ``phi`` [rad] from e1 towards e2."""
+        cp, sp = math.cos(phi), math.sin(phi)
+        c, r, e1, e2 = self.c, self.r, self.e1, self.e2
+        return (
+            c[0] + r * (cp * e1[0] + sp * e2[0]),
+            c[1] + r * (cp * e1[1] + sp * e2[1]),
+            c[2] + r * (cp * e1[2] + sp * e2[2]),
+        )
+
+    def length(self) -> float:
+        """Total length [m]: radial pieces + (line | tangent + arc + tangent)."""
+        total = _norm(_sub(self.a_s, self.a))
+        if self.wraps:
+            total += _norm(_sub(self.arc_point(self.phi_a), self.a_s))
+            total += self.r * (self.phi_b - self.phi_a)
+            total += _norm(_sub(self.b_s, self.arc_point(self.phi_b)))
+        else:
+            total += _norm(_sub(self.b_s, self.a_s))
+        return total + _norm(_sub(self.b, self.b_s))
+
+    def direction(self) -> Vec3:
+        """Unit direction of the path at ``a`` (see :func:`next_direction`)."""
+        radial = _sub(self.a_s, self.a)
+        if _norm(radial) > _EPS:
+            return _scaled_unit(radial)
+        if self.wraps:
+            to_tangent = _sub(self.arc_point(self.phi_a), self.a_s)
+            if _norm(to_tangent) > _EPS:
+                return _scaled_unit(to_tangent)
+            s, c = -math.sin(self.phi_a), math.cos(self.phi_a)
+            e1, e2 = self.e1, self.e2
+            return (s * e1[0] + c * e2[0], s * e1[1] + c * e2[1], s * e1[2] + c * e2[2])
+        d = _sub(self.b_s, self.a)  # clear segment (to b's radial entry point if b is inside)
+        if _norm(d) <= _EPS:
+            d = _sub(self.b, self.a)
+        return _scaled_unit(d) if _norm(d) > _EPS else (0.0, 0.0, 0.0)
+
+
+def fast_path(a: Vec3, b: Vec3, center: Vec3, inflated_radius: float) -> _Path:
+    """Unchecked scalar entry for per-tick callers (the policies).
+
+    Args:
+        a, b, center: 3-tuples of finite floats [m].
+        inflated_radius: ``radius + margin`` [m], > 0.
+    Returns:
+        the resolved path; ``.length()`` is :func:`shortest_path_length`, ``.direction()``
+        :func:`next_direction` (as 3-tuples / floats).
+    """
+    return _Path(a, b, center, inflated_radius)
+
+
+# --------------------------------------------------------------------------- array plan
 
 
 @dataclass(frozen=True)
 class _Plan:
-    """Resolved path: a -> a_s (radial, maybe empty) -> [tangent, arc, tangent] -> b_s -> b."""
+    """Resolved path as arrays: a -> a_s (radial, maybe empty) -> [tangent, arc, tangent] -> b_s -> b."""
 
     a: np.ndarray
     b: np.ndarray
@@ -141,19 +263,8 @@ class _Plan:
         return self.b.copy()
 
 
-def _project_out(p: np.ndarray, toward: np.ndarray, c: np.ndarray, r: float) -> np.ndarray:
-    """``p`` moved radially onto the sphere (c, r) if it lies inside, else ``p``."""
-    v = p - c
-    dist = float(np.linalg.norm(v))
-    if dist >= r - _EPS:
-        return p
-    if dist < _EPS:  # at the centre: leave towards the other end (or along +x)
-        w = toward - c
-        v = w if np.linalg.norm(w) > _EPS else np.array([1.0, 0.0, 0.0])
-    return c + r * _unit(v)
-
-
-def _plan(a: object, b: object, center: object, radius: float, margin: float) -> _Plan:
+def _checked_path(a: object, b: object, center: object, radius: float, margin: float) -> _Path:
+    """Validate the public arguments and resolve the path (scalar)."""
     a = _vec3(a, "a")
     b = _vec3(b, "b")
     c = _vec3(center, "center")
@@ -163,20 +274,14 @@ def _plan(a: object, b: object, center: object, radius: float, margin: float) ->
         raise ValueError(f"radius: expected a finite value > 0, got {radius}")
     if not (np.isfinite(margin) and margin >= 0.0):
         raise ValueError(f"margin: expected a finite value >= 0, got {margin}")
-    r = radius + margin
-    a_s = _project_out(a, b, c, r)
-    b_s = _project_out(b, a_s, c, r)
-    va, vb = a_s - c, b_s - c
-    ra, rb = float(np.linalg.norm(va)), float(np.linalg.norm(vb))
-    e1 = va / ra
-    perp = vb - np.dot(vb, e1) * e1
-    cos_theta = float(np.clip(np.dot(vb, e1) / rb, -1.0, 1.0))
-    theta = float(np.arccos(cos_theta))
-    e2 = _unit(perp) if np.linalg.norm(perp) > _EPS * max(rb, 1.0) else _perpendicular(e1)
-    alpha = float(np.arccos(min(r / ra, 1.0)))
-    beta = float(np.arccos(min(r / rb, 1.0)))
-    wraps = theta > alpha + beta + 1e-12
-    return _Plan(a, b, a_s, b_s, wraps, c, r, e1, e2, alpha, theta - beta)
+    return _Path(tuple(a.tolist()), tuple(b.tolist()), tuple(c.tolist()), radius + margin)
+
+
+def _plan(a: object, b: object, center: object, radius: float, margin: float) -> _Plan:
+    p = _checked_path(a, b, center, radius, margin)
+    arr = np.array
+    return _Plan(arr(p.a), arr(p.b), arr(p.a_s), arr(p.b_s), p.wraps, arr(p.c), p.r, arr(p.e1), arr(p.e2),
+                 p.phi_a, p.phi_b)
 
 
 def shortest_path_length(
@@ -200,7 +305,7 @@ def shortest_path_length(
     Raises:
         ValueError: bad shapes, non-finite values, radius <= 0 or margin < 0.
     """
-    return float(sum(length for _, length in _plan(a, b, center, radius, margin).pieces()))
+    return _checked_path(a, b, center, radius, margin).length()
 
 
 def shortest_path(
@@ -294,16 +399,4 @@ def next_direction(
     Raises:
         ValueError: as :func:`shortest_path_length`.
     """
-    plan = _plan(a, b, center, radius, margin)
-    if np.linalg.norm(plan.a_s - plan.a) > _EPS:
-        return _unit(plan.a_s - plan.a)
-    if plan.wraps:
-        to_tangent = plan.tangent_a - plan.a_s
-        if np.linalg.norm(to_tangent) > _EPS:
-            return _unit(to_tangent)
-        return -np.sin(plan.phi_a) * plan.e1 + np.cos(plan.phi_a) * plan.e2
-    d = plan.b_s - plan.a  # clear segment (to b's radial entry point if b is inside)
-    if np.linalg.norm(d) <= _EPS:
-        d = plan.b - plan.a
-    n = float(np.linalg.norm(d))
-    return d / n if n > _EPS else np.zeros(3)
+    return np.array(_checked_path(a, b, center, radius, margin).direction())

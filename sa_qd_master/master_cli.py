@@ -54,8 +54,8 @@ def run(args: argparse.Namespace) -> int:
         else:
             cfg = from_args(values)
             run_dir = Path(args.out) if args.out else _default_out(cfg)
-            if run_dir.exists() and any(run_dir.iterdir()):
-                raise ConfigError(f"--out {run_dir}: already holds files (use --resume {run_dir} to continue)")
+            if (run_dir / "config.toml").exists() or (run_dir / "evaluations.jsonl").exists():
+                raise ConfigError(f"--out {run_dir}: already holds a run (use --resume {run_dir} to continue)")
         if args.procs is not None and args.procs < 0:
             raise ConfigError(f"--procs: expected >= 0, got {args.procs}")
     except (ConfigError, ValueError, OSError) as exc:

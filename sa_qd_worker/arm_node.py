@@ -42,7 +42,14 @@ from sa_qd_msgs.msg import Belief, EpisodeAck, EpisodeStart, Scene
 from sa_qd_worker import conversions as cv
 from sa_qd_worker.episode import DEFAULT_RATE_HZ, SIM_MODES, Episode, shared_arm
 from sa_qd_worker.lockstep import TickInputs
-from sa_qd_worker.ros_common import LATCHED_QOS, LOCKSTEP_QOS, TOPICS, spin_until_shutdown, steady_clock
+from sa_qd_worker.ros_common import (
+    LATCHED_QOS,
+    LOCKSTEP_QOS,
+    publisher,
+    spin_until_shutdown,
+    steady_clock,
+    subscription,
+)
 from sa_qd_worker.scenario import Scenario
 
 __all__ = ["ArmNode", "EpisodeConfig", "main"]
@@ -117,14 +124,14 @@ class ArmNode(Node):
         self._pub = {}
         self._topic = {}
         for key, cls, latched in _PUBLISHED:
-            pub = self.create_publisher(cls, TOPICS[key], LATCHED_QOS if latched else LOCKSTEP_QOS)
+            pub = publisher(self, cls, key, LATCHED_QOS if latched else LOCKSTEP_QOS)
             self._pub[key] = pub
             self._topic[key] = (pub.topic_name, msgtype_name(cls), latched)
         handlers = {"robot_cmd": self._on_robot, "user_cmd": self._on_user,
                     "belief": self._on_belief, "episode_ack": self._on_ack}
         self._subs = {}
         for key, cls in _SUBSCRIBED:
-            sub = self.create_subscription(cls, TOPICS[key], handlers[key], LOCKSTEP_QOS, raw=True)
+            sub = subscription(self, cls, key, handlers[key], LOCKSTEP_QOS, raw=True)
             self._subs[key] = sub
             self._topic[key] = (sub.topic_name, msgtype_name(cls), False)
         # Episode ids start from the wall clock so a restarted arm never reuses one.
@@ -202,16 +209,17 @@ class ArmNode(Node):
         self._maybe_connect()
         return self._episode_id
 
-    def peers_missing(self, config: EpisodeConfig | None = None) -> list[str]:
+    def peers_missing(self, config: EpisodeConfig | None = None, *, assist: bool = True) -> list[str]:
         """What the episode still waits for on the graph: matched subscribers of ``ee_pose``
-        (the human and the assistance node), publishers of ``cmd_vel`` / ``belief`` /
-        ``human/cmd_vel`` / ``episode_ack``. Empty when everything is connected."""
+        (the human and the assistance node), matched publishers of ``cmd_vel`` / ``belief`` /
+        ``human/cmd_vel`` / ``episode_ack``. Empty when everything is connected.
+        ``assist=False`` leaves the assistance node out (a worker starting before it)."""
         cfg = config or self._cfg
         missing = []
-        n_pose = int(cfg.wait_human) + int(cfg.wait_assist)
+        n_pose = int(cfg.wait_human) + int(cfg.wait_assist and assist)
         if self._pub["ee_pose"].get_subscription_count() < n_pose:
             missing.append(f"{n_pose} subscriber(s) of {self._topic['ee_pose'][0]}")
-        need = [("robot_cmd", True), ("belief", cfg.need_belief or cfg.wait_assist),
+        need = [("robot_cmd", assist), ("belief", assist and (cfg.need_belief or cfg.wait_assist)),
                 ("user_cmd", cfg.wait_human), ("episode_ack", cfg.wait_human)]
         for key, needed in need:
             if needed and self._subs[key].get_publisher_count() < 1:

@@ -64,7 +64,7 @@ RESULT_KEYS: tuple[str, ...] = (
 # --- time -----------------------------------------------------------------------------------
 def tick_ns(tick: int, dt: float) -> int:
     """Sim time of control tick ``tick`` [ns]: ``round(tick * dt * 1e9)``, dt [s]."""
-    return int(round(tick * dt * 1e9))
+    return round(tick * dt * 1e9)
 
 
 def ns_to_time(ns: int) -> Time:

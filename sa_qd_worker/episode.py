@@ -158,7 +158,7 @@ class Episode:
         self.rate_hz = float(rate_hz)
         self.dt = 1.0 / self.rate_hz
         self.time_limit_s = TIME_LIMIT_OBSTACLE_S if scenario.obstacle is not None else TIME_LIMIT_S
-        self.max_ticks = int(round(self.time_limit_s * self.rate_hz))
+        self.max_ticks = round(self.time_limit_s * self.rate_hz)
         self.tick = 0
         self.done = False
         self.reached = False

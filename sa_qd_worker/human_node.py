@@ -20,7 +20,14 @@ from rclpy.node import Node
 from sa_qd_msgs.msg import EpisodeAck, EpisodeStart
 from sa_qd_worker import conversions as cv
 from sa_qd_worker.human_model import SimulatedHuman
-from sa_qd_worker.ros_common import LATCHED_QOS, LOCKSTEP_QOS, TOPICS, spin_until_shutdown, watch_parent
+from sa_qd_worker.ros_common import (
+    LATCHED_QOS,
+    LOCKSTEP_QOS,
+    publisher,
+    spin_until_shutdown,
+    subscription,
+    watch_parent,
+)
 from sa_qd_worker.scenario import Scenario, ScenarioError, build_scene
 
 __all__ = ["HumanNode", "main"]
@@ -31,10 +38,10 @@ class HumanNode(Node):
 
     def __init__(self, node_name: str = "human", **node_kwargs: Any) -> None:
         super().__init__(node_name, **node_kwargs)
-        self._cmd_pub = self.create_publisher(Twist, TOPICS["user_cmd"], LOCKSTEP_QOS)
-        self._ack_pub = self.create_publisher(EpisodeAck, TOPICS["episode_ack"], LOCKSTEP_QOS)
-        self.create_subscription(EpisodeStart, TOPICS["episode_start"], self._on_start, LATCHED_QOS)
-        self.create_subscription(PoseStamped, TOPICS["ee_pose"], self._on_pose, LOCKSTEP_QOS)
+        self._cmd_pub = publisher(self, Twist, "user_cmd", LOCKSTEP_QOS)
+        self._ack_pub = publisher(self, EpisodeAck, "episode_ack", LOCKSTEP_QOS)
+        subscription(self, EpisodeStart, "episode_start", self._on_start, LATCHED_QOS)
+        subscription(self, PoseStamped, "ee_pose", self._on_pose, LOCKSTEP_QOS)
         self._human: SimulatedHuman | None = None
         self._episode: int | None = None
         self._last_ns = -1

@@ -26,7 +26,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["JoyMapping", "JoyTeleop", "LINEAR_KEYS", "ANGULAR_KEYS"]
+__all__ = ["ANGULAR_KEYS", "LINEAR_KEYS", "JoyMapping", "JoyTeleop"]
 
 #: Parameter sub-keys of ``axis_linear`` / ``scale_linear`` (-> twist linear x, y, z).
 LINEAR_KEYS: tuple[str, str, str] = ("x", "y", "z")

@@ -22,7 +22,7 @@ from sensor_msgs.msg import Joy
 
 from sa_qd_worker import conversions as cv
 from sa_qd_worker.joy_mapping import JoyMapping, JoyTeleop
-from sa_qd_worker.ros_common import LOCKSTEP_QOS, TOPICS, spin_until_shutdown, watch_parent
+from sa_qd_worker.ros_common import LOCKSTEP_QOS, publisher, spin_until_shutdown, subscription, watch_parent
 
 __all__ = ["JoyTeleopNode", "main"]
 
@@ -36,8 +36,8 @@ class JoyTeleopNode(Node):
         values = {name: self.declare_parameter(name, value).value for name, value in defaults.items()}
         self.mapping = JoyMapping.from_params(values)
         self._teleop = JoyTeleop(self.mapping)
-        self._pub = self.create_publisher(Twist, TOPICS["user_cmd"], LOCKSTEP_QOS)
-        self.create_subscription(Joy, TOPICS["joy"], self._on_joy, 10)
+        self._pub = publisher(self, Twist, "user_cmd", LOCKSTEP_QOS)
+        subscription(self, Joy, "joy", self._on_joy, 10)
 
     def _on_joy(self, msg: Joy) -> None:
         twist = self._teleop.update(list(msg.axes), list(msg.buttons))

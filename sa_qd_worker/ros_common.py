@@ -12,6 +12,7 @@ from collections.abc import Callable, Sequence
 
 import rclpy
 from rclpy.clock import Clock, ClockType
+from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -20,11 +21,15 @@ __all__ = [
     "DEFAULT_WORKER_NS",
     "LATCHED_QOS",
     "LOCKSTEP_QOS",
+    "PARENT_PID_ENV",
     "SERVICE_QOS",
     "TOPICS",
-    "PARENT_PID_ENV",
+    "lean_node_kwargs",
+    "publisher",
     "spin_until_shutdown",
     "steady_clock",
+    "subscription",
+    "wait_for",
     "watch_parent",
     "worker_namespace",
 ]
@@ -79,9 +84,62 @@ def worker_namespace(worker_id: str, prefix: str = DEFAULT_WORKER_NS) -> str:
     return f"{prefix.rstrip('/')}/{worker_id}"
 
 
+def publisher(node: Node, msg_type: type, key: str, qos: QoSProfile):
+    """``node.create_publisher`` on ``TOPICS[key]`` without the default QoS-event handlers
+    (two waitables per endpoint that the executor rebuilds into its wait set every
+    iteration; a QoS mismatch still shows up as "not connected" in the arm's checks)."""
+    return node.create_publisher(msg_type, TOPICS[key], qos,
+                                 event_callbacks=PublisherEventCallbacks(use_default_callbacks=False))
+
+
+def subscription(node: Node, msg_type: type, key: str, callback: Callable, qos: QoSProfile, *,
+                 raw: bool = False):
+    """``node.create_subscription`` on ``TOPICS[key]``, lean like :func:`publisher`."""
+    return node.create_subscription(msg_type, TOPICS[key], callback, qos, raw=raw,
+                                    event_callbacks=SubscriptionEventCallbacks(use_default_callbacks=False))
+
+
+def lean_node_kwargs(parameter_overrides: Sequence | None = None) -> dict:
+    """Node kwargs for nodes sharing the worker's executor: no parameter services and no
+    type-description service (fewer entities in every executor iteration)."""
+    from rclpy.parameter import Parameter
+
+    overrides = [Parameter("start_type_description_service", value=False), *(parameter_overrides or [])]
+    return {"start_parameter_services": False, "parameter_overrides": overrides}
+
+
 def steady_clock() -> Clock:
     """A steady (monotonic wall) clock for timeouts and live pacing, whatever use_sim_time is."""
     return Clock(clock_type=ClockType.STEADY_TIME)
+
+
+async def wait_for(node: Node, future, timeout_s: float):
+    """``await`` an rclpy future from a coroutine callback, at most ``timeout_s`` [s].
+
+    The timer lives in its own reentrant callback group, so it fires even while the
+    awaiting callback holds the node's default group.
+
+    Raises:
+        TimeoutError: not done in time.
+    """
+    from rclpy.callback_groups import ReentrantCallbackGroup
+    from rclpy.task import Future
+
+    gate = Future()
+
+    def release(_=None) -> None:
+        if not gate.done():
+            gate.set_result(future.done())
+
+    future.add_done_callback(release)
+    timer = node.create_timer(timeout_s, release, clock=steady_clock(),
+                              callback_group=ReentrantCallbackGroup())
+    try:
+        if not await gate:
+            raise TimeoutError(f"no answer within {timeout_s:g} s")
+    finally:
+        node.destroy_timer(timer)
+    return future.result()
 
 
 def watch_parent(node: Node, period_s: float = 0.5) -> None:

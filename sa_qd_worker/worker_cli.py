@@ -96,13 +96,10 @@ class WorkerStack:
         if not rclpy.ok():
             rclpy.init(args=["sa-qd-worker", "--ros-args", *self.ros_args])
         ns = self.namespace
-        if os.environ.get("SA_QD_EXECUTOR") == "events":
-            from rclpy.experimental import EventsExecutor
+        self.executor = SingleThreadedExecutor()
+        from sa_qd_worker.ros_common import lean_node_kwargs
 
-            self.executor = EventsExecutor()
-        else:
-            self.executor = SingleThreadedExecutor()
-        arm = ArmNode(namespace=ns, parameter_overrides=[Parameter("sim", value=self.sim)])
+        arm = ArmNode(namespace=ns, **lean_node_kwargs([Parameter("sim", value=self.sim)]))
         self.nodes.append(arm)
         set_policy = None
         external = self.assist == "external"
@@ -110,10 +107,10 @@ class WorkerStack:
             from sa_qd_assist.assistance_node import AssistanceNode
             from sa_qd_worker.human_node import HumanNode
 
-            self.nodes.append(HumanNode(namespace=ns))
+            self.nodes.append(HumanNode(namespace=ns, **lean_node_kwargs()))
             if not external:
-                assist = AssistanceNode(namespace=ns, parameter_overrides=[
-                    Parameter("policy", value=self.assist), Parameter("mode", value="lockstep")])
+                assist = AssistanceNode(namespace=ns, **lean_node_kwargs([
+                    Parameter("policy", value=self.assist), Parameter("mode", value="lockstep")]))
                 self.nodes.append(assist)
 
                 async def set_policy(name: str) -> None:
@@ -123,16 +120,17 @@ class WorkerStack:
         else:
             self._start_children(ns, external)
         self.worker = WorkerNode(arm, worker_id=self.worker_id, assist=self.assist, set_policy=set_policy,
-                                 bag_dir=self.bag_dir, namespace=ns)
+                                 bag_dir=self.bag_dir, namespace=ns,
+                                 **(lean_node_kwargs() if self.layout == "inprocess" or external else {}))
         self.nodes.append(self.worker)
         if self.layout == "processes" and not external:
             self.worker._set_policy = self._remote_policy_setter(ns)
         for node in self.nodes:
             self.executor.add_node(node)
-        probe = EpisodeConfig(wait_assist=not external, need_belief=not external)
         deadline = time.monotonic() + timeout_s
         while True:
-            missing = arm.peers_missing(probe)
+            # An external assistance node may come later: only this worker's own nodes.
+            missing = arm.peers_missing(EpisodeConfig(), assist=not external)
             if not missing:
                 break
             self._check_children()
@@ -165,15 +163,20 @@ class WorkerStack:
                 raise RuntimeError(f"worker {self.worker_id}: child {proc.args} exited with {proc.returncode}")
 
     def _remote_policy_setter(self, ns: str):
+        from rclpy.callback_groups import ReentrantCallbackGroup
         from rclpy.parameter import Parameter
         from rclpy.parameter_client import AsyncParameterClient
 
-        client = AsyncParameterClient(self.worker, f"{ns}/assistance")
+        from sa_qd_worker.ros_common import wait_for
+
+        # Its own callback group: the service handler awaiting it holds the node's default
+        # (mutually exclusive) group, so a response in that group would never be taken.
+        client = AsyncParameterClient(self.worker, f"{ns}/assistance", callback_group=ReentrantCallbackGroup())
 
         async def set_policy(name: str) -> None:
             if not client.services_are_ready():
                 raise RuntimeError("the assistance node's parameter service is not available")
-            response = await client.set_parameters([Parameter("policy", value=name)])
+            response = await wait_for(self.worker, client.set_parameters([Parameter("policy", value=name)]), 5.0)
             result = response.results[0]
             if not result.successful:
                 raise RuntimeError(result.reason)

@@ -28,7 +28,7 @@ from sa_qd_worker import conversions as cv
 from sa_qd_worker.arm_node import ArmNode, EpisodeConfig, msgtype_name
 from sa_qd_worker.bag import BagRecorder, choose_bag_path
 from sa_qd_worker.request_options import parse_options, resolve_policy
-from sa_qd_worker.ros_common import LOCKSTEP_QOS, SERVICE_QOS, TOPICS
+from sa_qd_worker.ros_common import LOCKSTEP_QOS, SERVICE_QOS, TOPICS, publisher
 from sa_qd_worker.scenario import Scenario, ScenarioError
 
 __all__ = ["BAG_FORMAT", "SERVICE_NAME", "WorkerNode"]
@@ -62,7 +62,7 @@ class WorkerNode(Node):
         self._current_policy = assist
         self.bag_dir = bag_dir
         self._queue: deque[Future] = deque()
-        self._result_pub = self.create_publisher(EvaluationResult, TOPICS["result"], LOCKSTEP_QOS)
+        self._result_pub = publisher(self, EvaluationResult, "result", LOCKSTEP_QOS)
         self._result_topic = self._result_pub.topic_name
         self._scenario_topic = self.resolve_topic_name(TOPICS["scenario"])
         self.service = None
@@ -128,7 +128,7 @@ class WorkerNode(Node):
         if policy != self._current_policy and self._set_policy is not None:
             try:
                 await self._set_policy(policy)
-            except RuntimeError as exc:
+            except (RuntimeError, TimeoutError) as exc:
                 self._refuse(response, f"policy: cannot switch the assistance node to {policy!r}: {exc}")
                 return
             self._current_policy = policy

@@ -1,15 +1,17 @@
 #!/usr/bin/env python3
-"""Benchmark the assistance policies: wall time [µs] of one ``act`` call (one control tick).
+"""Benchmark the assistance policies: CPU time [µs] of one ``act`` call (one control tick).
 
-For each scene (2 goals: ``examples/scenarios/column.json``; 3 goals: a fixed scenario; obstacle:
-``examples/scenarios/obstacle.json``, 1 goal with 3 targets) and each policy, one episode is run
-with the kinematic arm and the simulated human to record the per-tick inputs
-``(ee_pos, ee_quat, user_twist)``; then ``reset`` + the recorded ``act`` calls are replayed and
-timed (the policy is deterministic, so the replay visits the same states). The time per tick is
-the best of ``--repeats`` replays divided by the number of ticks (arm and human excluded).
+For each scene (2 goals: ``examples/scenarios/column.json``; 3 goals: the same column plus a side
+goal; obstacle: ``examples/scenarios/obstacle.json``, 1 goal with 3 targets) and each policy, one
+episode is run with the kinematic arm and the simulated human to record the per-tick inputs
+``(ee_pos, ee_quat, user_twist, dt)``; then ``reset`` + the recorded ``act`` calls are replayed
+and timed (the policy is deterministic, so the replay visits the same states). The time per tick
+is the best of ``--repeats`` replays divided by the number of ticks (arm and human excluded). It
+is process CPU time (``time.process_time``), less sensitive to other load than wall time.
 
 ``--baseline DIR``: also time the ``sa_qd_assist`` package found in ``DIR`` (e.g. a copy of the
-previous version) on the same recorded inputs, in a subprocess, and print both side by side.
+previous version) on the same recorded inputs, in a subprocess, alternating rounds with the
+current one, and print both side by side.
 
 Usage: ``.venv/bin/python scripts/bench_policy.py [--repeats 5] [--baseline /tmp/old]``.
 """
@@ -36,7 +38,7 @@ def _scenarios() -> dict:
 
     return {
         "2 goals": load_scenario(ROOT / "examples" / "scenarios" / "column.json"),
-        "3 goals": Scenario([[0.03, 0.15], [0.125, 0.12], [0.22, 0.15]], 1, [0.01, -0.02, 0.0, 0.02, 0.0]),
+        "3 goals": Scenario([[0.125, 0.03], [0.125, 0.18], [0.2, 0.1]], 1, [0.0] * 5),
         "obstacle": load_scenario(ROOT / "examples" / "scenarios" / "obstacle.json"),
     }
 
@@ -73,13 +75,19 @@ def time_policies(recorded: dict, repeats: int) -> dict:
         policy = make_policy(name)
         best = float("inf")
         for _ in range(repeats):
-            t0 = time.perf_counter()
+            t0 = time.process_time()
             policy.reset(scene)
             for pos, quat, u, dt in calls:
                 policy.act(pos, quat, u, dt)
-            best = min(best, time.perf_counter() - t0)
+            best = min(best, time.process_time() - t0)
         out[f"{label}|{name}"] = 1e6 * best / len(calls)
     return out
+
+
+def _keep_best(columns: dict[str, dict], name: str, times: dict[str, float]) -> None:
+    old = columns.setdefault(name, {})
+    for k, v in times.items():
+        old[k] = min(v, old.get(k, float("inf")))
 
 
 def _table(columns: dict[str, dict]) -> str:
@@ -97,6 +105,7 @@ def _table(columns: dict[str, dict]) -> str:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=5, help="replays per policy and scene (best is kept)")
+    ap.add_argument("--rounds", type=int, default=3, help="with --baseline: alternating rounds of --repeats each")
     ap.add_argument("--baseline", help="directory holding another sa_qd_assist package to time side by side")
     ap.add_argument("--_replay", help=argparse.SUPPRESS)  # internal: time a pickled recording, print JSON
     args = ap.parse_args()
@@ -114,17 +123,18 @@ def main() -> None:
     if args.baseline:
         with tempfile.NamedTemporaryFile(suffix=".pkl", delete=False) as fh:
             pickle.dump(recorded, fh)
+        env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(Path(args.baseline).resolve()), str(ROOT)]))
+        cmd = [sys.executable, __file__, "--_replay", fh.name, "--repeats", str(args.repeats)]
         try:
-            env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(Path(args.baseline).resolve()), str(ROOT)]))
-            res = subprocess.run(
-                [sys.executable, __file__, "--_replay", fh.name, "--repeats", str(args.repeats)],
-                env=env, check=True, capture_output=True, text=True,
-            )
-            columns["baseline"] = json.loads(res.stdout.strip().splitlines()[-1])
+            for _ in range(max(1, args.rounds)):
+                res = subprocess.run(cmd, env=env, check=True, capture_output=True, text=True)
+                _keep_best(columns, "baseline", json.loads(res.stdout.strip().splitlines()[-1]))
+                _keep_best(columns, "current", time_policies(recorded, args.repeats))
         finally:
             os.unlink(fh.name)
-    columns["current"] = time_policies(recorded, args.repeats)
-    print(f"µs per act() call (best of {args.repeats}); ticks per episode ('ho'): {ticks}")
+    else:
+        columns["current"] = time_policies(recorded, args.repeats)
+    print(f"CPU µs per act() call (best of {args.repeats} replays); ticks per episode ('ho'): {ticks}")
     print(_table(columns))
     if args.baseline:
         print("speed-up (baseline / current): " + ", ".join(

@@ -1,0 +1,60 @@
+"""An evaluation over ROS topics is bit-identical to the in-process one, for every policy."""
+
+from __future__ import annotations
+
+import pytest
+
+from tests.ros.conftest import SCENARIOS
+
+POLICIES = ["ho", "ho-nolinear", "blend-timid", "blend-aggressive"]
+pytestmark = pytest.mark.ros
+
+
+def _compare(ros: dict, ref: dict) -> dict:
+    """Keys whose values differ (every in-process key but wall_time must be equal, exactly)."""
+    return {k: (ros.get(k), ref[k]) for k in ref if k != "wall_time" and ros.get(k) != ref[k]}
+
+
+def test_ros_matches_in_process_every_policy(start_worker):
+    from sa_qd_worker.episode import evaluate_scenario
+    from sa_qd_worker.ros_client import WorkerClient
+
+    start_worker("--nodes", "inprocess")
+    with WorkerClient(worker_id="w1", discover_timeout_s=20) as client:
+        for policy in POLICIES:
+            for name, scenario in SCENARIOS.items():
+                ros = client.evaluate(scenario, policy=policy, options={"record": False}, timeout_s=60)
+                ref = evaluate_scenario(scenario, {"policy": policy})
+                assert _compare(ros, ref) == {}, f"{policy} / {name}"
+                assert ros["policy"] == policy and ros["worker_id"] == "w1"
+
+
+def test_ros_matches_in_process_separate_processes(start_worker):
+    """Same with the human and assistance nodes in their own processes (policy switched
+    through the assistance node's parameter service), and at another rate."""
+    from sa_qd_worker.episode import evaluate_scenario
+    from sa_qd_worker.ros_client import WorkerClient
+
+    start_worker("--nodes", "processes", "--assist", "blend-timid")
+    with WorkerClient(worker_id="w1", discover_timeout_s=20) as client:
+        for policy, rate in (("", 40.0), ("ho", 20.0), ("blend-aggressive", 40.0)):
+            ros = client.evaluate(SCENARIOS["two_goals"], policy=policy,
+                                  options={"record": False, "rate_hz": rate}, timeout_s=60)
+            ref = evaluate_scenario(SCENARIOS["two_goals"], {"policy": policy or "blend-timid", "rate_hz": rate})
+            assert _compare(ros, ref) == {}, policy
+
+
+def test_evaluate_over_ros_function(start_worker):
+    """The client entry used by ``sa-qd evaluate --transport ros``: same keys as in-process."""
+    from sa_qd_worker.episode import evaluate_scenario
+    from sa_qd_worker.ros_client import evaluate_over_ros
+    from sa_qd_worker.scenario import Scenario
+
+    start_worker()
+    scenario = Scenario.from_dict(SCENARIOS["obstacle"])
+    out = evaluate_over_ros(scenario, policy="ho", options={"sim": "kinematic"}, timeout_s=60,
+                            worker_id="w1", start_worker=False)
+    ref = evaluate_scenario(SCENARIOS["obstacle"], {"policy": "ho"})
+    assert _compare(out, ref) == {}
+    assert set(ref) | {"policy", "wall_time"} <= set(out)
+    assert out["bag_path"]
