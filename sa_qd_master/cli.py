@@ -9,6 +9,7 @@ import sys
 #: subcommand -> (module with ``add_arguments(parser)`` and ``run(args) -> int``, help)
 SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "evaluate": ("sa_qd_worker.evaluate_cli", "evaluate one scenario file and print the result"),
+    "bench": ("sa_qd_worker.bench_eval", "benchmarks: sa-qd bench eval (in-process speed per mode and rate)"),
     "master": ("sa_qd_master.master_cli", "run or resume a QD search over the workers (the main job)"),
 }
 # ROS 2 worker side (sa_qd_worker/*_cli.py).

@@ -40,6 +40,7 @@ from sensor_msgs.msg import JointState
 
 from sa_qd_msgs.msg import Belief, EpisodeAck, EpisodeStart, Scene
 from sa_qd_worker import conversions as cv
+from sa_qd_worker.bag import joint_state_cdr
 from sa_qd_worker.episode import DEFAULT_RATE_HZ, SIM_MODES, Episode, shared_arm
 from sa_qd_worker.lockstep import TickInputs
 from sa_qd_worker.ros_common import (
@@ -252,11 +253,11 @@ class ArmNode(Node):
         self._state = state
         self._t_state = self._t_progress = time.monotonic()
 
-    def _publish(self, key: str, msg: Any, ns: int | None = None) -> None:
+    def _publish(self, key: str, msg: Any, bag_data: bytes | None = None) -> None:
         data = serialize_message(msg)
         self._pub[key].publish(data)
         if self._rec is not None:
-            self._rec.write(self._topic[key][0], self._now_ns if ns is None else ns, data)
+            self._rec.write(self._topic[key][0], self._now_ns, data if bag_data is None else bag_data)
 
     def _record(self, key: str, data: bytes) -> None:
         if self._rec is not None:
@@ -276,7 +277,9 @@ class ArmNode(Node):
         self._now_ns = ns = cv.tick_ns(obs.tick, self._ep.dt)
         self._publish("clock", cv.clock_msg(ns))
         if self.joint_names:
-            self._publish("joint_states", cv.joint_state_msg(self.joint_names, obs.q, obs.qd, ns, self.frame_id))
+            msg = cv.joint_state_msg(self.joint_names, obs.q, obs.qd, ns, self.frame_id)
+            bag = None if self._rec is None else joint_state_cdr(self.joint_names, obs.q, obs.qd, ns, self.frame_id)
+            self._publish("joint_states", msg, bag)
         self._publish("ee_pose", cv.pose_msg(obs.ee_pos, obs.ee_quat, ns, self.frame_id))
         self._t_progress = self._t_published = time.monotonic()
 

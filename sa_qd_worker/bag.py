@@ -18,6 +18,7 @@ the definitions travel in the bag and any MCAP reader can decode them.
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import os
 import shutil
@@ -33,6 +34,7 @@ __all__ = [
     "COMPRESSIONS",
     "BagRecorder",
     "choose_bag_path",
+    "joint_state_cdr",
     "msg_dir",
     "read_messages",
     "typestore",
@@ -78,6 +80,41 @@ def typestore():
         types.update(get_types_from_msg(path.read_text(), f"sa_qd_msgs/msg/{path.stem}"))
     store.register(types)
     return store
+
+
+class _LibYaml:
+    """Stand-in for ruamel's ``YAML(typ='safe')`` inside rosbags' writer: PyYAML's libyaml
+    emitter writes the same block-style YAML about 10x faster (measured: the metadata and
+    QoS dumps were ~55 of the ~60 ms a bag cost; see docs/topics.md)."""
+
+    def __init__(self, typ: str = "safe", **_: Any) -> None:
+        self.default_flow_style = False
+
+    def dump(self, data: Any, stream: Any) -> None:
+        import yaml
+
+        yaml.dump(data, stream, Dumper=getattr(yaml, "CSafeDumper", yaml.SafeDumper),
+                  default_flow_style=self.default_flow_style, sort_keys=False, allow_unicode=True)
+
+
+@contextlib.contextmanager
+def _fast_yaml() -> Iterator[None]:
+    import rosbags.rosbag2.writer as writer_module
+
+    saved = writer_module.YAML
+    writer_module.YAML = _LibYaml
+    try:
+        yield
+    finally:
+        writer_module.YAML = saved
+
+
+@functools.lru_cache(maxsize=None)
+def _msgdef(msgtype: str) -> tuple[str, str]:
+    """(message definition text, RIHS01 hash) of ``msgtype`` (cached: computing them is
+    most of the cost of declaring a topic)."""
+    store = typestore()
+    return store.generate_msgdef(msgtype, ros_version=2)[0], store.hash_rihs01(msgtype)
 
 
 def _qos(latched: bool) -> list[Qos]:
@@ -144,7 +181,6 @@ class BagRecorder:
             self._writer.set_custom_data(str(k), str(v))
         self._writer.open()
         self._conns: dict[str, Any] = {}
-        self._store = typestore()
         self.closed = False
         self.count = 0
 
@@ -152,8 +188,10 @@ class BagRecorder:
         """Declare ``topic`` (fully-qualified name) of ``msgtype`` (e.g. ``geometry_msgs/msg/Twist``)."""
         if topic in self._conns:
             return
-        self._conns[topic] = self._writer.add_connection(
-            topic, msgtype, typestore=self._store, offered_qos_profiles=_qos(latched))
+        msgdef, digest = _msgdef(msgtype)
+        with _fast_yaml():
+            self._conns[topic] = self._writer.add_connection(
+                topic, msgtype, msgdef=msgdef, rihs01=digest, offered_qos_profiles=_qos(latched))
 
     def write(self, topic: str, sim_ns: int, data: bytes | memoryview) -> None:
         """Write one serialized (CDR) message at sim time ``sim_ns`` [ns].
@@ -168,7 +206,8 @@ class BagRecorder:
         """Close the writer and move the bag to its final path; returns that path."""
         if self.closed:
             return self.path
-        self._writer.close()
+        with _fast_yaml():
+            self._writer.close()
         os.rename(self._inner, self.path)
         self.partial_root.rmdir()
         self.closed = True
@@ -191,6 +230,26 @@ class BagRecorder:
         """Bytes on disk of the (closed) bag folder."""
         root = self.path if self.closed and self.path.exists() else self.partial_root
         return sum(p.stat().st_size for p in root.rglob("*") if p.is_file())
+
+
+def joint_state_cdr(names: tuple[str, ...], q: Any, qd: Any, ns: int, frame_id: str) -> bytes:
+    """CDR bytes of a ``sensor_msgs/JointState`` (empty ``effort``) serialized by rosbags.
+
+    Fast CDR (rclpy) aligns an *empty* float64 sequence at the end of a message, leaving 4
+    trailing padding bytes that rosbags' strict deserializer rejects ("CDR message size
+    mismatch"); the bag therefore stores this, identical in content, form.
+    """
+    import numpy as np
+
+    store = typestore()
+    t = store.types
+    sec, nanosec = divmod(int(ns), 1_000_000_000)
+    msg = t["sensor_msgs/msg/JointState"](
+        header=t["std_msgs/msg/Header"](stamp=t["builtin_interfaces/msg/Time"](sec=sec, nanosec=nanosec),
+                                        frame_id=frame_id),
+        name=list(names), position=np.asarray(q, dtype=np.float64), velocity=np.asarray(qd, dtype=np.float64),
+        effort=np.zeros(0, dtype=np.float64))
+    return bytes(store.serialize_cdr(msg, "sensor_msgs/msg/JointState"))
 
 
 def read_messages(path: str | os.PathLike[str], *, deserialize: bool = True,

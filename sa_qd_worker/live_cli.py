@@ -99,6 +99,19 @@ def run(args: argparse.Namespace) -> int:
         recorder.add_topic(topic_result, msgtype_name(EvaluationResult), latched=True)
         recorder.write(topic_scenario, 0, serialize_message(cv.scenario_msg(scenario)))
 
+    if recorder is not None and joy is not None:
+        # The joystick input is part of the episode too: record it as it arrives.
+        from sensor_msgs.msg import Joy
+
+        joy_topic = joy.resolve_topic_name(TOPICS["joy"])
+        recorder.add_topic(joy_topic, msgtype_name(Joy))
+
+        def tap(data: bytes) -> None:
+            if arm.busy and not recorder.closed:
+                recorder.write(joy_topic, arm.now_ns, data)
+
+        arm.create_subscription(Joy, joy_topic, tap, 100, raw=True)
+
     outcome: dict[str, Any] = {}
     t0 = time.perf_counter()
 

@@ -29,7 +29,6 @@ __all__ = [
     "spin_until_shutdown",
     "steady_clock",
     "subscription",
-    "wait_for",
     "watch_parent",
     "worker_namespace",
 ]
@@ -111,35 +110,6 @@ def lean_node_kwargs(parameter_overrides: Sequence | None = None) -> dict:
 def steady_clock() -> Clock:
     """A steady (monotonic wall) clock for timeouts and live pacing, whatever use_sim_time is."""
     return Clock(clock_type=ClockType.STEADY_TIME)
-
-
-async def wait_for(node: Node, future, timeout_s: float):
-    """``await`` an rclpy future from a coroutine callback, at most ``timeout_s`` [s].
-
-    The timer lives in its own reentrant callback group, so it fires even while the
-    awaiting callback holds the node's default group.
-
-    Raises:
-        TimeoutError: not done in time.
-    """
-    from rclpy.callback_groups import ReentrantCallbackGroup
-    from rclpy.task import Future
-
-    gate = Future()
-
-    def release(_=None) -> None:
-        if not gate.done():
-            gate.set_result(future.done())
-
-    future.add_done_callback(release)
-    timer = node.create_timer(timeout_s, release, clock=steady_clock(),
-                              callback_group=ReentrantCallbackGroup())
-    try:
-        if not await gate:
-            raise TimeoutError(f"no answer within {timeout_s:g} s")
-    finally:
-        node.destroy_timer(timer)
-    return future.result()
 
 
 def watch_parent(node: Node, period_s: float = 0.5) -> None:

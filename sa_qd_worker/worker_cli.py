@@ -24,6 +24,8 @@ from sa_qd_worker.request_options import ASSIST_CHOICES
 
 NODE_LAYOUTS = ("inprocess", "processes")
 DEFAULT_NODES = "inprocess"
+EXECUTORS = ("single", "events")
+DEFAULT_EXECUTOR = "single"
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -40,6 +42,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--sim", choices=("kinematic", "dynamic"), default="kinematic",
                    help="default simulation mode (a request's options_json.sim overrides it)")
     p.add_argument("--prefix", default=None, help="namespace prefix (default /sa_qd/workers)")
+    p.add_argument("--executor", choices=EXECUTORS, default=DEFAULT_EXECUTOR,
+                   help=f"rclpy executor of the worker process (default {DEFAULT_EXECUTOR}: measured faster)")
     p.add_argument("--startup-timeout", type=float, default=30.0,
                    help="seconds to wait for the nodes to connect [s]")
     p.add_argument("--ros-args", dest="ros_args", nargs=argparse.REMAINDER, default=[],
@@ -58,7 +62,7 @@ class WorkerStack:
 
     def __init__(self, *, worker_id: str, assist: str = "ho", nodes: str = DEFAULT_NODES,
                  bag_dir: Path | None = None, sim: str = "kinematic", ros_args: list[str] | None = None,
-                 prefix: str | None = None) -> None:
+                 prefix: str | None = None, executor: str = DEFAULT_EXECUTOR) -> None:
         from sa_qd_worker.ros_common import DEFAULT_WORKER_NS, worker_namespace
 
         if assist not in ASSIST_CHOICES:
@@ -69,6 +73,9 @@ class WorkerStack:
         self.namespace = worker_namespace(worker_id, prefix or DEFAULT_WORKER_NS)
         self.assist = assist
         self.layout = nodes
+        if executor not in EXECUTORS:
+            raise ValueError(f"executor: expected one of {', '.join(EXECUTORS)}, got {executor!r}")
+        self.executor_kind = executor
         self.bag_dir = bag_dir
         self.sim = sim
         self.ros_args = list(ros_args or [])
@@ -77,6 +84,7 @@ class WorkerStack:
         self.executor = None
         self.worker = None
         self.service_name = ""
+        self._param_client = None
 
     def start(self, *, timeout_s: float = 30.0) -> str:
         """Init rclpy (if needed), create the nodes, wait until they are connected, serve.
@@ -96,7 +104,12 @@ class WorkerStack:
         if not rclpy.ok():
             rclpy.init(args=["sa-qd-worker", "--ros-args", *self.ros_args])
         ns = self.namespace
-        self.executor = SingleThreadedExecutor()
+        if self.executor_kind == "events":
+            from rclpy.experimental import EventsExecutor
+
+            self.executor = EventsExecutor()
+        else:
+            self.executor = SingleThreadedExecutor()
         from sa_qd_worker.ros_common import lean_node_kwargs
 
         arm = ArmNode(namespace=ns, **lean_node_kwargs([Parameter("sim", value=self.sim)]))
@@ -113,10 +126,9 @@ class WorkerStack:
                     Parameter("policy", value=self.assist), Parameter("mode", value="lockstep")]))
                 self.nodes.append(assist)
 
-                async def set_policy(name: str) -> None:
+                def set_policy(name: str, done) -> None:
                     result = assist.set_parameters([Parameter("policy", value=name)])[0]
-                    if not result.successful:
-                        raise RuntimeError(result.reason)
+                    done(None if result.successful else result.reason)
         else:
             self._start_children(ns, external)
         self.worker = WorkerNode(arm, worker_id=self.worker_id, assist=self.assist, set_policy=set_policy,
@@ -124,13 +136,15 @@ class WorkerStack:
                                  **(lean_node_kwargs() if self.layout == "inprocess" or external else {}))
         self.nodes.append(self.worker)
         if self.layout == "processes" and not external:
-            self.worker._set_policy = self._remote_policy_setter(ns)
+            self.worker.set_policy = self._remote_policy_setter(ns)
         for node in self.nodes:
             self.executor.add_node(node)
         deadline = time.monotonic() + timeout_s
         while True:
             # An external assistance node may come later: only this worker's own nodes.
             missing = arm.peers_missing(EpisodeConfig(), assist=not external)
+            if self._param_client is not None and not self._param_client.services_are_ready():
+                missing.append(f"the parameter services of {ns}/assistance")
             if not missing:
                 break
             self._check_children()
@@ -167,19 +181,29 @@ class WorkerStack:
         from rclpy.parameter import Parameter
         from rclpy.parameter_client import AsyncParameterClient
 
-        from sa_qd_worker.ros_common import wait_for
+        from sa_qd_worker.ros_common import steady_clock
 
-        # Its own callback group: the service handler awaiting it holds the node's default
-        # (mutually exclusive) group, so a response in that group would never be taken.
         client = AsyncParameterClient(self.worker, f"{ns}/assistance", callback_group=ReentrantCallbackGroup())
+        self._param_client = client
 
-        async def set_policy(name: str) -> None:
+        def set_policy(name: str, done) -> None:
             if not client.services_are_ready():
-                raise RuntimeError("the assistance node's parameter service is not available")
-            response = await wait_for(self.worker, client.set_parameters([Parameter("policy", value=name)]), 5.0)
-            result = response.results[0]
-            if not result.successful:
-                raise RuntimeError(result.reason)
+                done("the assistance node's parameter service is not available")
+                return
+            state = {"done": False}
+
+            def finish(error: str | None) -> None:
+                if not state["done"]:
+                    state["done"] = True
+                    self.worker.destroy_timer(timer)
+                    done(error)
+
+            def answered(future) -> None:
+                result = future.result().results[0]
+                finish(None if result.successful else result.reason)
+
+            timer = self.worker.create_timer(5.0, lambda: finish("no answer within 5 s"), clock=steady_clock())
+            client.set_parameters([Parameter("policy", value=name)]).add_done_callback(answered)
 
         return set_policy
 
@@ -215,7 +239,7 @@ def run(args: argparse.Namespace) -> int:
     bag_dir = None if args.no_bags else Path(args.bag_dir).resolve()
     try:
         stack = WorkerStack(worker_id=worker_id, assist=args.assist, nodes=args.nodes, bag_dir=bag_dir,
-                            sim=args.sim, ros_args=args.ros_args, prefix=args.prefix)
+                            sim=args.sim, ros_args=args.ros_args, prefix=args.prefix, executor=args.executor)
     except ValueError as exc:
         print(f"sa-qd worker: {exc}", file=sys.stderr)
         return 2
@@ -227,5 +251,6 @@ def run(args: argparse.Namespace) -> int:
         return 1
     print(json.dumps({"event": "ready", "worker_id": worker_id, "service": service,
                       "namespace": stack.namespace, "assist": args.assist, "nodes": args.nodes,
+                      "executor": args.executor,
                       "bag_dir": str(bag_dir) if bag_dir else None}), flush=True)
     return stack.spin()

@@ -60,6 +60,8 @@ def test_bag_per_evaluation_read_by_both_readers(start_worker, tmp_path):
             assert types == {f"{NS}/{t}": mt for t, mt in TOPICS.items()}
             counts = Counter(c.topic for c, _, _ in reader.messages())
             assert dict(counts) == _expected_counts(res["ticks"])
+            for conn, _, raw in reader.messages():  # every message deserializes
+                reader.deserialize(raw, conn.msgtype)
             last = list(reader.messages())[-1]
             stored = reader.deserialize(last[2], last[0].msgtype)
             assert last[0].topic == f"{NS}/result"
