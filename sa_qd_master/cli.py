@@ -16,6 +16,9 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
 SUBCOMMANDS["worker"] = ("sa_qd_worker.worker_cli", "serve EvaluateScenario over the ROS 2 teleop nodes")
 SUBCOMMANDS["replay"] = ("sa_qd_worker.replay_cli", "play an evaluation bag back on ROS 2 (or re-simulate it)")
 SUBCOMMANDS["live"] = ("sa_qd_worker.live_cli", "run one scenario live with a real joystick or Twist source")
+# Experiments and their report (sa_qd_master/experiments.py, sa_qd_master/report.py).
+SUBCOMMANDS["experiment"] = ("sa_qd_master.experiment_cli", "run the paper's experiments as resumable trials")
+SUBCOMMANDS["report"] = ("sa_qd_master.report_cli", "report.md (tables, statistics, figures, replays) from run dirs")
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -140,7 +140,13 @@ def spin_until_shutdown(nodes: Sequence[Node], *, executor=None,
     for node in nodes:
         executor.add_node(node)
     try:
-        executor.spin()
+        if isinstance(executor, SingleThreadedExecutor):
+            executor.spin()
+        else:
+            # rclpy 7.1's EventsExecutor.spin() ignores shutdown (measured: it hangs, even on
+            # SIGTERM); its spin_once() behaves.
+            while executor.context.ok() if hasattr(executor, "context") else rclpy.ok():
+                executor.spin_once(timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:

@@ -24,8 +24,10 @@ from sa_qd_worker.request_options import ASSIST_CHOICES
 
 NODE_LAYOUTS = ("inprocess", "processes")
 DEFAULT_NODES = "inprocess"
-EXECUTORS = ("single", "events")
-DEFAULT_EXECUTOR = "single"
+EXECUTORS = ("events", "single")
+#: rclpy's C++ EventsExecutor: measured 2.3x faster per tick than the SingleThreadedExecutor
+#: (docs/topics.md). ``$SA_QD_WORKER_EXECUTOR`` overrides the default.
+DEFAULT_EXECUTOR = os.environ.get("SA_QD_WORKER_EXECUTOR", "events")
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
