@@ -109,7 +109,7 @@ def _fast_yaml() -> Iterator[None]:
         writer_module.YAML = saved
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _msgdef(msgtype: str) -> tuple[str, str]:
     """(message definition text, RIHS01 hash) of ``msgtype`` (cached: computing them is
     most of the cost of declaring a topic)."""
@@ -192,6 +192,10 @@ class BagRecorder:
         with _fast_yaml():
             self._conns[topic] = self._writer.add_connection(
                 topic, msgtype, msgdef=msgdef, rihs01=digest, offered_qos_profiles=_qos(latched))
+
+    def set_custom_data(self, key: str, value: str) -> None:
+        """Add a ``metadata.yaml`` custom_data entry (before :meth:`close`)."""
+        self._writer.set_custom_data(str(key), str(value))
 
     def write(self, topic: str, sim_ns: int, data: bytes | memoryview) -> None:
         """Write one serialized (CDR) message at sim time ``sim_ns`` [ns].

@@ -17,6 +17,7 @@ from typing import Any
 
 import rclpy
 from geometry_msgs.msg import Twist
+from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 from sensor_msgs.msg import Joy
 
@@ -33,7 +34,10 @@ class JoyTeleopNode(Node):
     def __init__(self, node_name: str = "joy_teleop", **node_kwargs: Any) -> None:
         super().__init__(node_name, **node_kwargs)
         defaults = JoyMapping().to_params()
-        values = {name: self.declare_parameter(name, value).value for name, value in defaults.items()}
+        # dynamic typing: a YAML "scale_linear.x: 1" (an int) is as good as 1.0; JoyMapping
+        # validates the values and names the bad one.
+        anytype = ParameterDescriptor(dynamic_typing=True)
+        values = {name: self.declare_parameter(name, value, anytype).value for name, value in defaults.items()}
         self.mapping = JoyMapping.from_params(values)
         self._teleop = JoyTeleop(self.mapping)
         self._pub = publisher(self, Twist, "user_cmd", LOCKSTEP_QOS)

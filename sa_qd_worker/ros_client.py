@@ -10,6 +10,7 @@ second-to-last token. Calls are driven by ``executor.spin_once`` (never
 from __future__ import annotations
 
 import os
+import subprocess
 import sys
 import time
 from collections.abc import Mapping
@@ -160,7 +161,7 @@ def _start_temporary_worker(policy: str, startup_timeout_s: float):
                             log_dir=os.environ.get("ROS_LOG_DIR") or None, localhost_only=False)
     group.python("-m", "sa_qd_master.cli", "worker", "--id", worker_id,
                  "--assist", policy if policy and policy != "external" else "ho",
-                 "--startup-timeout", str(startup_timeout_s), stdout=None, stderr=None)
+                 "--startup-timeout", str(startup_timeout_s), stdout=subprocess.DEVNULL, stderr=None)
     return group, worker_id
 
 

@@ -19,12 +19,14 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 
 __all__ = [
     "DEFAULT_WORKER_NS",
+    "EXECUTOR_ENV",
     "LATCHED_QOS",
     "LOCKSTEP_QOS",
     "PARENT_PID_ENV",
     "SERVICE_QOS",
     "TOPICS",
     "lean_node_kwargs",
+    "make_executor",
     "publisher",
     "spin_until_shutdown",
     "steady_clock",
@@ -128,6 +130,28 @@ def watch_parent(node: Node, period_s: float = 0.5) -> None:
     node.create_timer(period_s, check, clock=steady_clock())
 
 
+#: Environment variable naming the executor of a node process: ``single`` (rclpy's
+#: SingleThreadedExecutor, the default of a standalone node) or ``events`` (rclpy's C++
+#: EventsExecutor, what a worker uses and passes to the children it starts).
+EXECUTOR_ENV = "SA_QD_EXECUTOR"
+
+
+def make_executor(kind: str | None = None):
+    """An executor by name (``single`` | ``events``; None: ``$SA_QD_EXECUTOR`` or ``single``).
+
+    Raises:
+        ValueError: an unknown name.
+    """
+    kind = kind or os.environ.get(EXECUTOR_ENV) or "single"
+    if kind == "single":
+        return SingleThreadedExecutor()
+    if kind == "events":
+        from rclpy.experimental import EventsExecutor
+
+        return EventsExecutor()
+    raise ValueError(f"executor: expected 'single' or 'events', got {kind!r}")
+
+
 def spin_until_shutdown(nodes: Sequence[Node], *, executor=None,
                         on_exit: Callable[[], None] | None = None) -> int:
     """Spin ``nodes`` in one executor until SIGINT/SIGTERM or shutdown, then clean up
@@ -136,7 +160,7 @@ def spin_until_shutdown(nodes: Sequence[Node], *, executor=None,
     Returns:
         0.
     """
-    executor = executor or SingleThreadedExecutor()
+    executor = executor or make_executor()
     for node in nodes:
         executor.add_node(node)
     try:

@@ -97,21 +97,16 @@ class WorkerStack:
             RuntimeError: the nodes did not connect within ``timeout_s``, or a child exited.
         """
         import rclpy
-        from rclpy.executors import SingleThreadedExecutor
         from rclpy.parameter import Parameter
 
         from sa_qd_worker.arm_node import ArmNode, EpisodeConfig
+        from sa_qd_worker.ros_common import make_executor
         from sa_qd_worker.worker_service import WorkerNode
 
         if not rclpy.ok():
             rclpy.init(args=["sa-qd-worker", "--ros-args", *self.ros_args])
         ns = self.namespace
-        if self.executor_kind == "events":
-            from rclpy.experimental import EventsExecutor
-
-            self.executor = EventsExecutor()
-        else:
-            self.executor = SingleThreadedExecutor()
+        self.executor = make_executor(self.executor_kind)
         from sa_qd_worker.ros_common import lean_node_kwargs
 
         arm = ArmNode(namespace=ns, **lean_node_kwargs([Parameter("sim", value=self.sim)]))
@@ -159,12 +154,12 @@ class WorkerStack:
 
     def _start_children(self, ns: str, external: bool) -> None:
         from sa_qd_worker.processes import RosProcessGroup
-        from sa_qd_worker.ros_common import PARENT_PID_ENV
+        from sa_qd_worker.ros_common import EXECUTOR_ENV, PARENT_PID_ENV
 
         log_dir = os.environ.get("ROS_LOG_DIR") or str(Path.home() / ".ros" / "log")
         self.group = RosProcessGroup(domain_id=int(os.environ.get("ROS_DOMAIN_ID", "0") or 0),
                                      log_dir=log_dir, localhost_only=False,
-                                     env={PARENT_PID_ENV: str(os.getpid())})
+                                     env={PARENT_PID_ENV: str(os.getpid()), EXECUTOR_ENV: self.executor_kind})
         common = ["--ros-args", *self.ros_args, "-r", f"__ns:={ns}"]
         self.group.python("-m", "sa_qd_worker.human_node", *common, name="human", stdout=None, stderr=None)
         if not external:

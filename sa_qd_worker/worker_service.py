@@ -35,7 +35,7 @@ from sa_qd_worker.request_options import EvaluationOptions, parse_options, resol
 from sa_qd_worker.ros_common import LOCKSTEP_QOS, SERVICE_QOS, TOPICS, lean_node_kwargs, publisher, steady_clock
 from sa_qd_worker.scenario import Scenario, ScenarioError
 
-__all__ = ["BAG_FORMAT", "SERVICE_NAME", "PolicySetter", "WorkerNode"]
+__all__ = ["BAG_FORMAT", "SERVICE_NAME", "PolicySetter", "WorkerNode", "latency_stats"]
 
 #: Relative name of the service; with the worker namespace ``/sa_qd/workers/<id>/evaluate``.
 SERVICE_NAME = "evaluate"
@@ -198,6 +198,7 @@ class WorkerNode(Node):
             t_bag = time.perf_counter()
             msg.bag_path = str(rec.path)
             rec.write(self._result_topic, self.arm.now_ns, serialize_message(msg))
+            rec.set_custom_data("sa_qd.tick_latency_ms", json.dumps(latency_stats(self.arm.tick_latencies)))
             bag_path = str(rec.close())
             job.recorder = None
             self.last_bag_stats = {"write_s": job.bag_open_s + time.perf_counter() - t_bag,
@@ -241,6 +242,19 @@ class WorkerNode(Node):
             self._job = None
             self._timer.reset()
         self._poll()  # the next queued request, without waiting for the timer
+
+
+def latency_stats(latencies_s: list[float]) -> dict[str, float]:
+    """Median, 95th percentile and max [ms] of per-tick latencies [s] (observation published
+    -> every input of that tick received); empty dict without ticks."""
+    if not latencies_s:
+        return {}
+    xs = sorted(latencies_s)
+
+    def pick(q: float) -> float:
+        return 1e3 * xs[min(len(xs) - 1, int(q * (len(xs) - 1) + 0.5))]
+
+    return {"median": pick(0.5), "p95": pick(0.95), "max": 1e3 * xs[-1], "ticks": len(xs)}
 
 
 def _never_called(request: Any, response: Any) -> Any:  # the service node is never spun

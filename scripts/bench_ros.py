@@ -2,17 +2,22 @@
 """Benchmark of the ROS 2 worker against the in-process evaluation, in the same run.
 
 For each node layout (``inprocess``: human and assistance nodes in the worker's executor;
-``processes``: each in its own process) it starts ``sa-qd worker`` in an isolated ROS domain,
+``processes``: each in its own process) and rclpy executor (``events``: the C++
+EventsExecutor; ``single``: the SingleThreadedExecutor) it starts ``sa-qd worker`` in an
+isolated ROS domain,
 warms it up, then times N evaluations without bags and N with bags (zstd, then none), and
 N in-process evaluations (``evaluate_scenario``) in this process. It checks every ROS
 result against the in-process one (bit-identical) and prints, as JSON:
 
 * evaluations per second over ROS and in-process, and their ratio (the figure);
-* ms per control tick over ROS (worker wall time / ticks) and the ROS overhead per tick
-  ((ROS - in-process) / ticks);
-* bag cost per evaluation: extra worker wall time [ms] and size on disk [KB], zstd and none.
+* ms per control tick over ROS and in-process, the ROS overhead per tick, and the arm's
+  per-tick latency (observation published -> every input of the tick back; median, p95,
+  max over the bags' ``sa_qd.tick_latency_ms`` metadata);
+* bag cost per evaluation: size on disk [KB] (zstd and none) and, offline, the time [ms]
+  to write a recorded evaluation's messages through the same recorder.
 
-Usage: scripts/bench_ros.py [--n 10] [--policy ho] [--layouts inprocess,processes] [--json OUT]
+Usage: scripts/bench_ros.py [--n 12] [--policy ho] [--layouts inprocess,processes]
+                            [--executors events,single] [--json OUT]
 """
 
 from __future__ import annotations
@@ -49,54 +54,65 @@ def _wait_ready(log: Path, proc, timeout_s: float = 60.0) -> None:
     raise TimeoutError("worker not ready")
 
 
-def bench_layout(layout: str, n: int, policy: str, tmp: Path) -> dict:
+def _bag_info(path: Path) -> tuple[float, dict]:
+    """(size on disk [bytes], tick latency stats [ms]) of a bag folder."""
+    import yaml
+
+    meta = yaml.safe_load((path / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    stats = json.loads((meta.get("custom_data") or {}).get("sa_qd.tick_latency_ms", "{}"))
+    return sum(f.stat().st_size for f in path.rglob("*") if f.is_file()), stats
+
+
+def bench_layout(layout: str, executor: str, n: int, policy: str, tmp: Path) -> dict:
+    """One worker configuration. ROS and in-process evaluations are interleaved (one of
+    each per scenario), so both see the same machine load."""
     from sa_qd_worker.episode import evaluate_scenario
     from sa_qd_worker.processes import RosProcessGroup
     from sa_qd_worker.ros_client import WorkerClient
 
-    with RosProcessGroup(log_dir=tmp / f"log-{layout}") as group:
-        log = tmp / f"worker-{layout}.log"
+    tag = f"{layout}-{executor}"
+    t_ros = t_in = 0.0
+    ticks = mismatches = 0
+    sizes: dict[str, list[float]] = {"zstd": [], "none": []}
+    lat: list[dict] = []
+    with RosProcessGroup(log_dir=tmp / f"log-{tag}") as group:
+        log = tmp / f"worker-{tag}.log"
         proc = group.python("-m", "sa_qd_master.cli", "worker", "--id", "bench", "--nodes", layout,
-                            "--bag-dir", str(tmp / f"bags-{layout}"), "--assist", policy,
+                            "--executor", executor, "--bag-dir", str(tmp / f"bags-{tag}"), "--assist", policy,
                             name="worker", stdout=log.open("wb"), cwd=str(ROOT))
         _wait_ready(log, proc)
         group.apply_to_current_process()
         with WorkerClient(worker_id="bench", discover_timeout_s=30) as client:
             client.evaluate(SCENARIOS[0], options={"record": False}, timeout_s=120)  # warm-up
-            runs: dict[str, list[dict]] = {"nobag": [], "zstd": [], "none": []}
-            mismatches = 0
-            refs = [evaluate_scenario(s, {"policy": policy}) for s in SCENARIOS]
-            t_ros = {}
-            for mode in runs:
-                opts = {"record": False} if mode == "nobag" else {"compression": mode}
+            evaluate_scenario(SCENARIOS[0], {"policy": policy})
+            for i in range(n):
+                sc = SCENARIOS[i % len(SCENARIOS)]
                 t0 = time.perf_counter()
+                r = client.evaluate(sc, options={"record": False}, timeout_s=120)
+                t1 = time.perf_counter()
+                ref = evaluate_scenario(sc, {"policy": policy})
+                t_in += time.perf_counter() - t1
+                t_ros += t1 - t0
+                ticks += r["ticks"]
+                mismatches += any(r[k] != ref[k] for k in ref if k != "wall_time")
+            for comp in ("zstd", "none"):
                 for i in range(n):
-                    k = i % len(SCENARIOS)
-                    r = client.evaluate(SCENARIOS[k], options=opts, timeout_s=120, run_id=f"bench-{mode}",
-                                        evaluation_id=i)
-                    runs[mode].append(r)
-                    if any(r[key] != refs[k][key] for key in refs[k] if key != "wall_time"):
-                        mismatches += 1
-                t_ros[mode] = time.perf_counter() - t0
+                    r = client.evaluate(SCENARIOS[i % len(SCENARIOS)], options={"compression": comp},
+                                        timeout_s=120, run_id=f"bench-{comp}", evaluation_id=i)
+                    size, stats = _bag_info(Path(r["bag_path"]))
+                    sizes[comp].append(size)
+                    lat.append(stats)
         ros_ended = RosProcessGroup.end(proc)
-    t0 = time.perf_counter()
-    inproc_ticks = 0
-    for i in range(n):
-        inproc_ticks += evaluate_scenario(SCENARIOS[i % len(SCENARIOS)], {"policy": policy})["ticks"]
-    t_in = time.perf_counter() - t0
-    ticks = sum(r["ticks"] for r in runs["nobag"])
-    wall = {m: statistics.mean(r["wall_time"] for r in rs) for m, rs in runs.items()}
-    sizes = {m: statistics.mean(sum(f.stat().st_size for f in Path(r["bag_path"]).rglob("*") if f.is_file())
-                                for r in runs[m]) for m in ("zstd", "none")}
     return {
-        "layout": layout, "n": n, "policy": policy, "ticks_per_eval": ticks / n,
-        "ros_evals_per_s": n / t_ros["nobag"], "inprocess_evals_per_s": n / t_in,
-        "ratio_ros_over_inprocess": (n / t_ros["nobag"]) / (n / t_in),
-        "ros_ms_per_tick": 1e3 * sum(r["wall_time"] for r in runs["nobag"]) / ticks,
-        "inprocess_ms_per_tick": 1e3 * t_in / inproc_ticks,
-        "ros_overhead_ms_per_tick": 1e3 * (t_ros["nobag"] - t_in) / ticks,
-        "bag_ms_per_eval": {m: 1e3 * (wall[m] - wall["nobag"]) for m in ("zstd", "none")},
-        "bag_kb_per_eval": {m: sizes[m] / 1024 for m in ("zstd", "none")},
+        "layout": layout, "executor": executor, "n": n, "policy": policy, "ticks_per_eval": ticks / n,
+        "ros_evals_per_s": n / t_ros, "inprocess_evals_per_s": n / t_in,
+        "ratio_ros_over_inprocess": t_in / t_ros,
+        "ros_ms_per_tick": 1e3 * t_ros / ticks, "inprocess_ms_per_tick": 1e3 * t_in / ticks,
+        "ros_overhead_ms_per_tick": 1e3 * (t_ros - t_in) / ticks,
+        "tick_latency_ms": {"median": statistics.median(x["median"] for x in lat),
+                            "p95": statistics.median(x["p95"] for x in lat),
+                            "max": max(x["max"] for x in lat)},
+        "bag_kb_per_eval": {m: statistics.mean(v) / 1024 for m, v in sizes.items()},
         "mismatches": mismatches, "worker_exit": ros_ended,
     }
 
@@ -132,10 +148,12 @@ def main() -> int:
     ap.add_argument("--n", type=int, default=12, help="evaluations per configuration")
     ap.add_argument("--policy", default="ho")
     ap.add_argument("--layouts", default="inprocess,processes")
+    ap.add_argument("--executors", default="events,single")
     ap.add_argument("--json", help="also write the report here")
     args = ap.parse_args()
     tmp = Path(tempfile.mkdtemp(prefix="sa-qd-bench-"))
-    report = {"layouts": [bench_layout(lay, args.n, args.policy, tmp) for lay in args.layouts.split(",")]}
+    report = {"layouts": [bench_layout(lay, ex, args.n, args.policy, tmp) for lay in args.layouts.split(",")
+                          for ex in args.executors.split(",")]}
     report["bag_writer_offline"] = bench_bag_writer(tmp)
     text = json.dumps(report, indent=2)
     print(text)

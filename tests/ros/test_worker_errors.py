@@ -91,3 +91,15 @@ def test_signal_ends_worker_and_children(start_worker, sig):
         time.sleep(0.1)
     alive = [k for k in kids if Path(f"/proc/{k}").exists()]
     assert alive == [], f"children still running: {alive}"
+
+
+def test_worker_sh_and_cli_help():
+    import subprocess
+
+    root = Path(__file__).resolve().parents[2]
+    out = subprocess.run([str(root / "scripts" / "worker.sh"), "--help"], capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0 and "--assist" in out.stdout and "external" in out.stdout
+    for cmd in ("replay", "live"):
+        out = subprocess.run([str(root / ".venv" / "bin" / "sa-qd"), cmd, "--help"], capture_output=True, text=True,
+                             timeout=60)
+        assert out.returncode == 0, out.stderr

@@ -58,3 +58,17 @@ def test_evaluate_over_ros_function(start_worker):
     assert _compare(out, ref) == {}
     assert set(ref) | {"policy", "wall_time"} <= set(out)
     assert out["bag_path"]
+
+
+def test_ros_matches_in_process_single_threaded_executor(start_worker):
+    """The fallback executor (--executor single) gives the same, bit-identical results."""
+    from sa_qd_worker.episode import evaluate_scenario
+    from sa_qd_worker.ros_client import WorkerClient
+
+    _, info = start_worker("--executor", "single")
+    assert info["executor"] == "single"
+    with WorkerClient(worker_id="w1", discover_timeout_s=20) as client:
+        for name, scenario in SCENARIOS.items():
+            ros = client.evaluate(scenario, policy="blend-aggressive", options={"record": False}, timeout_s=60)
+            ref = evaluate_scenario(scenario, {"policy": "blend-aggressive"})
+            assert _compare(ros, ref) == {}, name

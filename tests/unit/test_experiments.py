@@ -282,3 +282,17 @@ def test_between_goal_rule():
     assert rp.between_goal(beside) is None
     behind = Scenario(goals=((0.125, 0.03), (0.125, 0.18)), human_goal=0, disturbances=(0.0,) * 5, obstacle=None)
     assert rp.between_goal(behind) is None
+
+
+def test_locked_trial_is_left_alone(tmp_path):
+    plan = ex.plan_table1(out=tmp_path, trials=1, evaluations=5, algorithms=["random"], spaces=SPACES[:1])
+    run_dir = plan.run_dir(plan.trials[0])
+
+    def no_evaluator():
+        raise AssertionError("a busy trial must not start an evaluator")
+
+    with ex._trial_lock(run_dir) as held:
+        assert held
+        results = ex.run_plan(plan, no_evaluator, stream=io.StringIO())
+    assert [r.action for r in results] == ["busy"]
+    assert ex.trial_status(run_dir, plan.trials[0].config).state == "new"

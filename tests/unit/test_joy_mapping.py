@@ -74,7 +74,7 @@ def test_bad_mapping_raises(kwargs, match):
 def test_params_round_trip_and_unknown_name():
     m = JoyMapping(axis_linear=(3, 2, -1), scale_angular_turbo=(0.1, 0.2, 0.3), enable_button=1)
     assert JoyMapping.from_params(m.to_params()) == m
-    with pytest.raises(ValueError, match="axis_linear.w: unknown"):
+    with pytest.raises(ValueError, match=r"axis_linear\.w: unknown"):
         JoyMapping.from_params({"axis_linear.w": 1})
     with pytest.raises(ValueError, match="speed: unknown"):
         JoyMapping.from_params({"speed": 1})

@@ -22,7 +22,7 @@ def main() -> None:
     node = rclpy.create_node("raw_counter")
     seen: dict[str, list[str]] = {}
     for spec in specs:
-        topic, msgtype, durability = (spec.split(":") + ["volatile"])[:3]
+        topic, msgtype, durability = [*spec.split(":"), "volatile"][:3]
         pkg, kind, name = msgtype.split("/")
         cls = getattr(importlib.import_module(f"{pkg}.{kind}"), name)
         qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE,
