@@ -56,10 +56,8 @@ if [ "$RELOCK" = 1 ]; then
   say "re-resolving dependencies from pyproject.toml and rewriting requirements.lock"
   "$PY" -m pip install -q "$ROOT[build,dev]" >/dev/null || fail "pip install from pyproject.toml"
   "$PY" -m pip uninstall -q -y sa-qd
-  { echo "# Exact versions of every package in the sa-qd environment (pip freeze), installed by scripts/setup.sh."
-    echo "# Regenerate after changing pyproject.toml: scripts/setup.sh --relock"
-    "$PY" -m pip freeze --exclude-editable | grep -viE '^sa[-_]qd'
-    echo "setuptools==$("$PY" -c 'import setuptools; print(setuptools.__version__)')"; } > "$ROOT/requirements.lock"
+  "$PY" "$ROOT/scripts/write_lock.py" > "$ROOT/requirements.lock.tmp" || fail "writing requirements.lock"
+  mv "$ROOT/requirements.lock.tmp" "$ROOT/requirements.lock"
   rm -f "$STAMPS/packages"
 fi
 PKG_HASH="$(hash_of "$ROOT/requirements.lock" "$ROOT/pyproject.toml")"

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import sys
 import time
 from pathlib import Path
 
@@ -70,8 +69,3 @@ def start_node(ros_group, tmp_path):
         return proc
 
     return start
-
-
-@pytest.fixture
-def python():
-    return sys.executable
