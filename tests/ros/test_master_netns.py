@@ -30,8 +30,13 @@ def two_hosts():
     tag = f"{os.getpid() % 10000}"
     sw, hm, hw = f"saqdsw{tag}", f"saqdm{tag}", f"saqdw{tag}"
     try:
-        for ns in (sw, hm, hw):
+        try:
+            _ip("netns", "add", sw)
+        except subprocess.CalledProcessError as exc:
+            pytest.skip(f"this machine does not allow network namespaces: {exc.stderr.strip()}")
+        for ns in (hm, hw):
             _ip("netns", "add", ns)
+        for ns in (sw, hm, hw):
             _ip("-n", ns, "link", "set", "lo", "up")
         _ip("-n", sw, "link", "add", "br0", "type", "bridge")
         _ip("-n", sw, "link", "set", "br0", "up")
