@@ -179,3 +179,22 @@ class RosProcessGroup:
 
     def __exit__(self, *exc: object) -> None:
         self.stop()
+
+
+def remove_stale_shm() -> list[str]:
+    """Remove the Fast DDS shared-memory files in /dev/shm that no live process maps or holds
+    open (left by processes that were killed); returns their names."""
+    stale = sorted(_fastdds_shm_files() - _mapped_shm_files())
+    for name in stale:
+        try:
+            (SHM_DIR / name).unlink()
+        except OSError:
+            pass
+    return stale
+
+
+if __name__ == "__main__":  # python -m sa_qd_worker.processes --clean-shm
+    if sys.argv[1:] == ["--clean-shm"]:
+        print(f"removed {len(remove_stale_shm())} stale Fast DDS shared-memory file(s)")
+    else:
+        sys.exit("usage: python -m sa_qd_worker.processes --clean-shm")

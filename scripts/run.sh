@@ -19,25 +19,38 @@ LOGS="$(mktemp -d)"
 export ROS_LOG_DIR="$LOGS/ros"
 PIDS=()
 cleanup() {
-  for pid in "${PIDS[@]}"; do kill -INT "$pid" 2>/dev/null || true; done
+  # End every process started here, by pid: SIGTERM (workers shut down cleanly; the master's
+  # log and checkpoint are crash-safe, so a killed run resumes), then SIGKILL after 5 s.
+  for pid in "${PIDS[@]}"; do kill -TERM "$pid" 2>/dev/null || true; done
   for pid in "${PIDS[@]}"; do
     for _ in $(seq 50); do kill -0 "$pid" 2>/dev/null || break; sleep 0.1; done
     kill -KILL "$pid" 2>/dev/null || true
     wait "$pid" 2>/dev/null || true
   done
+  "$ROOT/.venv/bin/python" -m sa_qd_worker.processes --clean-shm >/dev/null 2>&1 || true
   rm -rf "$LOGS"
 }
 trap cleanup EXIT
-trap 'exit 130' INT TERM
+trap 'exit 130' INT
+trap 'exit 143' TERM
 for i in 1 2; do
   "$SA_QD" worker --id "run$i" --bag-dir "$OUT/bags/w$i" > "$LOGS/worker$i.log" 2>&1 &
   PIDS+=("$!")
 done
 echo "[run] 2 workers starting (ROS_DOMAIN_ID=$ROS_DOMAIN_ID); master: examples/configs/demo.toml"
+# The master runs in the background so that a signal to this script is handled at once
+# (bash runs traps only between foreground commands).
+"$SA_QD" master --config "$ROOT/examples/configs/demo.toml" --out "$OUT" --wait-workers 2 "$@" &
+MASTER=$!
+PIDS+=("$MASTER")
 set +e
-"$SA_QD" master --config "$ROOT/examples/configs/demo.toml" --out "$OUT" --wait-workers 2 "$@"
+wait "$MASTER"
 rc=$?
 set -e
+if [ $rc -gt 128 ]; then
+  echo "[run] interrupted; continue the search with: $SA_QD master --resume $OUT (and workers: scripts/worker.sh)" >&2
+  exit $rc
+fi
 if [ $rc -ne 0 ]; then
   echo "[run] the master failed (exit $rc); worker logs:" >&2
   tail -n 20 "$LOGS"/worker*.log >&2 || true
