@@ -167,7 +167,7 @@ def _start_temporary_worker(policy: str, startup_timeout_s: float):
 
 def evaluate_over_ros(scenario: Any, *, policy: str, options: Mapping[str, Any] | None, timeout_s: float,
                       worker_id: str | None = None, start_worker: bool = True,
-                      discover_timeout_s: float = 2.0) -> dict[str, Any]:
+                      discover_timeout_s: float = 5.0) -> dict[str, Any]:
     """One evaluation through a worker; the same keys as the in-process result dict
     (``EpisodeResult.to_dict()`` + ``policy`` + ``wall_time``), then ``bag_path`` and
     ``worker_id``.
