@@ -15,7 +15,7 @@ if TYPE_CHECKING:  # pragma: no cover
 __all__ = ["POLICY_NAMES", "AssistancePolicy", "make_policy"]
 
 #: Names accepted by :func:`make_policy`.
-POLICY_NAMES: tuple[str, ...] = ("ho", "ho-nolinear", "blend-timid", "blend-aggressive")
+POLICY_NAMES: tuple[str, ...] = ("ho", "ho-nolinear", "blend-timid", "blend-aggressive", "blend-timid-direct")
 
 
 @runtime_checkable
@@ -51,7 +51,9 @@ def make_policy(name: str) -> AssistancePolicy:
 
     Args:
         name: one of :data:`POLICY_NAMES`: ``'ho'`` (hindsight optimization), ``'ho-nolinear'``
-            (without the near-goal linear cost zone), ``'blend-timid'``, ``'blend-aggressive'``.
+            (without the near-goal linear cost zone), ``'blend-timid'``, ``'blend-aggressive'``,
+            ``'blend-timid-direct'`` (timid blending whose autonomous command ignores the obstacle:
+            straight at the most probable goal, no sphere wrapping, no potential-field push).
     Raises:
         ValueError: unknown name (the message lists the valid ones).
     """
@@ -63,4 +65,6 @@ def make_policy(name: str) -> AssistancePolicy:
         return BlendingPolicy(mode="timid")
     if name == "blend-aggressive":
         return BlendingPolicy(mode="aggressive")
+    if name == "blend-timid-direct":
+        return BlendingPolicy(mode="timid", obstacle_aware=False, name="blend-timid-direct")
     raise ValueError(f"policy name: expected one of {', '.join(POLICY_NAMES)}, got {name!r}")

@@ -35,6 +35,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from sa_qd_assist.policies import POLICY_NAMES
 from sa_qd_master import spaces
 
 __all__ = [
@@ -55,7 +56,7 @@ __all__ = [
 ]
 
 ALGORITHMS = ("map-elites", "cma-es", "random", "cma-me", "cma-mae")
-POLICIES = ("ho", "ho-nolinear", "blend-timid", "blend-aggressive")
+POLICIES = POLICY_NAMES
 SIMS = ("kinematic", "dynamic")
 RANKERS = ("imp", "2imp", "obj", "2obj", "rd", "2rd")
 RESTARTS = ("bipop", "ipop")

@@ -1,7 +1,7 @@
 """``sa-qd experiment``: run the paper's experiments as resumable trials (see sa_qd_master.experiments).
 
     sa-qd experiment table1   [--trials 5] [--evaluations 10000] [--algorithms ...] [--spaces ...]
-    sa-qd experiment obstacle [--evaluations 20000] [--policies ho blend-timid]
+    sa-qd experiment obstacle [--evaluations 20000] [--policies ho blend-timid blend-timid-direct]
     sa-qd experiment resume DIR        # the trials recorded in DIR/experiment.toml
 
 Common: ``--out DIR --transport local|ros --procs P --seed S --rate HZ --sim MODE --set K=V

@@ -75,7 +75,9 @@ EXPERIMENTS = ("table1", "obstacle")
 TABLE1_SPACES = ("distance-rationality-2g", "distance-variation-2g", "distance-variation-3g")
 #: The paper's algorithms first (MAP-Elites, CMA-ES, random), then the extra rows.
 TABLE1_ALGORITHMS = ("map-elites", "cma-es", "random", "cma-me", "cma-mae")
-OBSTACLE_POLICIES = ("ho", "blend-timid")
+#: HO and timid blending as in the paper, then timid blending whose robot command ignores the
+#: obstacle (``blend-timid-direct``; see docs/results.md on why the paper's collisions need it).
+OBSTACLE_POLICIES = ("ho", "blend-timid", "blend-timid-direct")
 PLAN_FILE = "experiment.toml"
 LOCK_FILE = ".experiment.lock"
 

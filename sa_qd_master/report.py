@@ -1098,7 +1098,7 @@ class _Builder:
             "paper's Fig. 'elites' (right).",
             [r for r in ho if r.config.goals and r.config.goals >= 2], column_key, column_accept)
 
-        blend = [r for r in self.obstacle_runs if r.config.policy == "blend-timid"]
+        blend = [r for r in self.obstacle_runs if r.config.policy in ("blend-timid", "blend-timid-direct")]
 
         def collision_key(r: Run, row: Any) -> float | None:
             if float(row["collision"]) < 0.5:
@@ -1107,8 +1107,8 @@ class _Builder:
 
         self._replay_block(
             "c-blend-collision", "(c) A blending collision",
-            "among the colliding elites (collision = 1) of the finished `blend-timid` obstacle runs (MAP-Elites "
-            "first), in increasing order of human_variation (the most nearly optimal human first), the first whose "
+            "among the colliding elites (collision = 1) of the finished `blend-timid` and "
+            "`blend-timid-direct` obstacle runs (MAP-Elites first), in increasing order of human_variation (the most nearly optimal human first), the first whose "
             "re-run collides. The paper's Fig. 'obstacle examples'; hindsight optimisation on the same scenario "
             "follows.",
             blend, collision_key, lambda rep: rep.result.outcome == "collision",

@@ -10,7 +10,9 @@ import tempfile
 import time
 from pathlib import Path
 
-POLICIES = ("ho", "ho-nolinear", "blend-timid", "blend-aggressive")
+from sa_qd_assist.policies import POLICY_NAMES
+
+POLICIES = POLICY_NAMES
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:

@@ -28,8 +28,10 @@ import tempfile
 import time
 from pathlib import Path
 
+from sa_qd_assist.policies import POLICY_NAMES
+
 ROOT = Path(__file__).resolve().parents[1]
-POLICIES = ("ho", "ho-nolinear", "blend-timid", "blend-aggressive")
+POLICIES = POLICY_NAMES
 SCENES = ("2 goals", "3 goals", "obstacle")
 
 

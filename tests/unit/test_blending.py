@@ -142,3 +142,23 @@ def test_blending_reaches_well_separated_goal(name):
             reached = (i + 1) * DT
             break
     assert reached is not None
+
+
+def test_direct_blending_collides_where_obstacle_aware_blending_does_not():
+    """Goal straight behind the sphere, optimal human (examples/scenarios/obstacle.json): the
+    robot share of blend-timid-direct points through the sphere and the user's 0.4 share cannot
+    steer round it; obstacle-aware blend-timid and HO keep the grasp point outside."""
+    from pathlib import Path
+
+    from sa_qd_worker.episode import run_episode
+    from sa_qd_worker.scenario import load_scenario
+
+    sc = load_scenario(Path(__file__).resolve().parents[2] / "examples" / "scenarios" / "obstacle.json")
+    direct = run_episode(sc, "blend-timid-direct")
+    aware = run_episode(sc, "blend-timid")
+    ho = run_episode(sc, "ho")
+    assert direct.outcome == "collision"
+    assert direct.measures["collision"] == 1.0
+    assert aware.outcome != "collision" and aware.measures["collision"] == 0.0
+    assert ho.outcome == "reached"
+    assert make_policy("blend-timid-direct").obstacle_aware is False

@@ -55,7 +55,7 @@ def _run(policy, scene: Scene, human_goal: int, t_max: float = 10.0):
 
 
 def test_make_policy_names_and_protocol():
-    assert POLICY_NAMES == ("ho", "ho-nolinear", "blend-timid", "blend-aggressive")
+    assert POLICY_NAMES == ("ho", "ho-nolinear", "blend-timid", "blend-aggressive", "blend-timid-direct")
     for name in POLICY_NAMES:
         p = make_policy(name)
         assert p.name == name
