@@ -20,7 +20,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from sa_qd_assist import costs
+from sa_qd_assist import costs, obstacle_path
 from sa_qd_assist.goal_predictor import MAX_PROB_ANY_GOAL, GoalPredictor
 from sa_qd_assist.hindsight import (
     OBSTACLE_MARGIN,
@@ -84,7 +84,7 @@ class BlendingPolicy:
     Args:
         mode: ``'timid'`` or ``'aggressive'``.
         linear, action_apply_time, obstacle_aware, max_prob, obstacle_margin,
-        obstacle_push_speed: as for :class:`sa_qd_assist.hindsight.HindsightPolicy`.
+        obstacle_push_speed, path_margin: as for :class:`sa_qd_assist.hindsight.HindsightPolicy`.
         name: policy name; default ``'blend-<mode>'``.
     Raises:
         ValueError: unknown mode or bad parameters.
@@ -100,11 +100,13 @@ class BlendingPolicy:
         max_prob: float = MAX_PROB_ANY_GOAL,
         obstacle_margin: float = OBSTACLE_MARGIN,
         obstacle_push_speed: float = OBSTACLE_PUSH_SPEED,
+        path_margin: float = obstacle_path.DEFAULT_MARGIN,
         name: str | None = None,
     ) -> None:
         if mode not in BLEND_MODES:
             raise ValueError(f"mode: expected one of {BLEND_MODES}, got {mode!r}")
-        check_policy_params(action_apply_time, obstacle_margin, obstacle_push_speed)
+        check_policy_params(action_apply_time, obstacle_margin, obstacle_push_speed, path_margin)
+        self.path_margin = float(path_margin)
         self.mode = mode
         self.linear = bool(linear)
         self.action_apply_time = float(action_apply_time)
@@ -128,6 +130,7 @@ class BlendingPolicy:
             obstacle_aware=self.obstacle_aware,
             obstacle_margin=self.obstacle_margin,
             obstacle_push_speed=self.obstacle_push_speed,
+            path_margin=self.path_margin,
         )
         self._predictor = GoalPredictor(self._evaluator.n_goals, max_prob=self.max_prob)
         self._last_raw = None

@@ -164,6 +164,7 @@ class GoalEvaluator:
         obstacle_aware: use the sphere-wrapping path when the scene has an obstacle.
         obstacle_margin: potential-field margin outside the sphere [m].
         obstacle_push_speed: potential-field top speed [m/s].
+        path_margin: margin added to the sphere radius for the wrapping path [m].
     Raises:
         ValueError: a scene without goals or with badly shaped targets.
     """
@@ -177,6 +178,7 @@ class GoalEvaluator:
         obstacle_aware: bool,
         obstacle_margin: float,
         obstacle_push_speed: float,
+        path_margin: float = obstacle_path.DEFAULT_MARGIN,
     ) -> None:
         goals = tuple(scene.goals)
         if len(goals) < 1:
@@ -214,8 +216,8 @@ class GoalEvaluator:
         self._center: Vec3 | None = None
         if self.obstacle_center is not None:
             self._center = tuple(self.obstacle_center.tolist())
-        #: sphere radius inflated by the path margin (obstacle_path's default) [m]
-        self._path_radius = self.obstacle_radius + float(obstacle_path.DEFAULT_MARGIN)
+        #: sphere radius inflated by the path margin [m]
+        self._path_radius = self.obstacle_radius + float(path_margin)
 
     # -- per tick, scalar
     def _evaluate(self, p: Vec3, q: Quat, u: Twist) -> RawEvaluation:
@@ -341,6 +343,8 @@ class HindsightPolicy:
         max_prob: goal predictor cap on any goal's probability.
         obstacle_margin: potential-field margin outside the sphere [m].
         obstacle_push_speed: potential-field top speed [m/s].
+        path_margin: margin added to the sphere radius for the wrapping path [m] (default
+            2 cm, the simulated human's; 0 wraps the sphere itself).
         name: policy name; default ``'ho'`` or ``'ho-nolinear'``.
     Raises:
         ValueError: action_apply_time <= 0, negative margin or speed.
@@ -355,9 +359,11 @@ class HindsightPolicy:
         max_prob: float = MAX_PROB_ANY_GOAL,
         obstacle_margin: float = OBSTACLE_MARGIN,
         obstacle_push_speed: float = OBSTACLE_PUSH_SPEED,
+        path_margin: float = obstacle_path.DEFAULT_MARGIN,
         name: str | None = None,
     ) -> None:
-        check_policy_params(action_apply_time, obstacle_margin, obstacle_push_speed)
+        check_policy_params(action_apply_time, obstacle_margin, obstacle_push_speed, path_margin)
+        self.path_margin = float(path_margin)
         self.linear = bool(linear)
         self.action_apply_time = float(action_apply_time)
         self.obstacle_aware = bool(obstacle_aware)
@@ -379,6 +385,7 @@ class HindsightPolicy:
             obstacle_aware=self.obstacle_aware,
             obstacle_margin=self.obstacle_margin,
             obstacle_push_speed=self.obstacle_push_speed,
+            path_margin=self.path_margin,
         )
         self._predictor = GoalPredictor(self._evaluator.n_goals, max_prob=self.max_prob)
         self._last_raw = None
@@ -440,7 +447,10 @@ class HindsightPolicy:
 
 
 def check_policy_params(
-    action_apply_time: float, obstacle_margin: float, obstacle_push_speed: float
+    action_apply_time: float,
+    obstacle_margin: float,
+    obstacle_push_speed: float,
+    path_margin: float = obstacle_path.DEFAULT_MARGIN,
 ) -> None:
     """Validate shared policy parameters; raises ValueError naming the bad one."""
     if not action_apply_time > 0:
@@ -449,3 +459,5 @@ def check_policy_params(
         raise ValueError(f"obstacle_margin: expected >= 0 [m], got {obstacle_margin!r}")
     if not obstacle_push_speed >= 0:
         raise ValueError(f"obstacle_push_speed: expected >= 0 [m/s], got {obstacle_push_speed!r}")
+    if not (math.isfinite(path_margin) and path_margin >= 0):
+        raise ValueError(f"path_margin: expected a finite value >= 0 [m], got {path_margin!r}")

@@ -162,3 +162,27 @@ def test_direct_blending_collides_where_obstacle_aware_blending_does_not():
     assert aware.outcome != "collision" and aware.measures["collision"] == 0.0
     assert ho.outcome == "reached"
     assert make_policy("blend-timid-direct").obstacle_aware is False
+
+
+def test_path_margin_is_validated_and_changes_the_wrapping_value():
+    """Cost-to-go at the start, goal behind the sphere: wrapping a sphere inflated by 2 cm is
+    a longer path than wrapping the sphere itself, so V is larger; bad margins name the field."""
+    from pathlib import Path
+
+    from sa_qd_worker.episode import Episode, shared_arm
+    from sa_qd_worker.scenario import load_scenario
+
+    with pytest.raises(ValueError, match="path_margin"):
+        BlendingPolicy(path_margin=-0.01)
+    with pytest.raises(ValueError, match="path_margin"):
+        HindsightPolicy(path_margin=float("nan"))
+    sc = load_scenario(Path(__file__).resolve().parents[2] / "examples" / "scenarios" / "obstacle.json")
+    ep = Episode(sc, arm=shared_arm(), rate_hz=40)
+    obs = ep.observe()
+    values = {}
+    for margin in (0.0, 0.02):
+        pol = HindsightPolicy(path_margin=margin)
+        pol.reset(ep.scene)
+        pol.act(obs.ee_pos, obs.ee_quat, np.zeros(6), DT)
+        values[margin] = float(pol.last_evaluation.values[0])
+    assert values[0.02] > values[0.0] > 0.0
