@@ -8,8 +8,8 @@ relative path) and the computed numbers in ``<out>/report.json``:
 1. coverage and QD-score per algorithm x behaviour space (mean ± sd over trials), beside
    the paper's published numbers (labelled as such);
 2. a two-way ANOVA (algorithm x space, statsmodels ``ols`` + ``anova_lm`` type II), simple
-   main effects of the algorithm within each space (one-way ANOVA) and pairwise Welch
-   t-tests with a Bonferroni correction;
+   main effects of the algorithm within each space (one-way ANOVA) and pairwise t-tests on
+   the two-way model's pooled error with a Bonferroni correction;
 3. QD-score and coverage over evaluations (mean, min-max band over trials);
 4. one archive heatmap per algorithm and space (the lowest trial number);
 5. the behaviour-space distortion: evaluations per cell for random search and MAP-Elites;
@@ -363,11 +363,17 @@ def simple_main_effects(df: pd.DataFrame, metric: str) -> list[dict[str, Any]]:
 
 
 def pairwise_tests(df: pd.DataFrame, metric: str, order: Sequence[str]) -> list[dict[str, Any]]:
-    """Welch t-tests of every algorithm pair within each space; Bonferroni-corrected over
-    all the tests of this metric (statsmodels ``multipletests``)."""
+    """t-tests of every algorithm pair within each space on the pooled within-cell error of
+    the two-way model (MSE = residual of ``metric ~ algorithm x space``, df = trials - cells:
+    the usual comparisons for simple main effects); Bonferroni-corrected over all the tests
+    of this metric (statsmodels ``multipletests``). A pair needs 2 trials in each cell."""
     from scipy import stats
     from statsmodels.stats.multitest import multipletests
 
+    cells = df.groupby(["algorithm", "space"])[metric]
+    dof = int(cells.count().sub(1).clip(lower=0).sum())
+    sse = float(cells.apply(lambda x: float(((x - x.mean()) ** 2).sum())).sum())
+    mse = sse / dof if dof > 0 else float("nan")
     rows = []
     for space, g in df.groupby("space", sort=False):
         algs = [a for a in order if a in set(g["algorithm"])]
@@ -380,13 +386,11 @@ def pairwise_tests(df: pd.DataFrame, metric: str, order: Sequence[str]) -> list[
                                        "p_bonf": float("nan"), "differs": False, "reason": ""}
                 if len(xa) < 2 or len(xb) < 2:
                     row["reason"] = "not enough trials"
+                elif not (mse > 0):
+                    row["reason"] = "no variance"
                 else:
-                    with warnings.catch_warnings():
-                        warnings.simplefilter("ignore")
-                        res = stats.ttest_ind(xa, xb, equal_var=False)
-                    row.update(t=float(res.statistic), p=float(res.pvalue), df=float(res.df))
-                    if not math.isfinite(row["p"]):
-                        row["reason"] = "no variance"
+                    t = row["diff"] / math.sqrt(mse * (1.0 / len(xa) + 1.0 / len(xb)))
+                    row.update(t=float(t), df=float(dof), p=float(2.0 * stats.t.sf(abs(t), dof)))
                 rows.append(row)
     finite = [r for r in rows if math.isfinite(r["p"])]
     if finite:
@@ -779,11 +783,11 @@ class _Builder:
             pw = pairwise_tests(df, metric, order)
             stats_json["pairwise"] = pw
             n_tests = sum(1 for r in pw if math.isfinite(r["p"]))
-            d(f"Pairwise Welch t-tests, Bonferroni-corrected over the {n_tests} tests of {title} "
-              f"(a pair differs when the corrected p < {ALPHA}):", "")
+            d(f"Pairwise t-tests on the pooled within-cell error of the two-way model, Bonferroni-corrected "
+              f"over the {n_tests} tests of {title} (a pair differs when the corrected p < {ALPHA}):", "")
             d.table(["behaviour space", "pair (A vs B)", "mean A - mean B", "t (df)", "p", "p Bonferroni", "differs"],
                     [[SPACE_TITLES.get(r["space"], r["space"]), f"{r['a']} vs {r['b']}", f"{r['diff']:.2f}",
-                      (f"{_fmt_f(r['t'])} ({_fmt_f(r['df'], 1)})" if not r["reason"] else r["reason"]),
+                      (f"{_fmt_f(r['t'])} ({r['df']:.0f})" if not r["reason"] else r["reason"]),
                       _fmt_p(r["p"]), _fmt_p(r["p_bonf"]),
                       ("yes: " + (f"{r['a']} > {r['b']}" if r["diff"] > 0 else f"{r['b']} > {r['a']}"))
                       if r["differs"] else "no"] for r in pw])
@@ -1108,9 +1112,9 @@ class _Builder:
         self._replay_block(
             "c-blend-collision", "(c) A blending collision",
             "among the colliding elites (collision = 1) of the finished `blend-timid` and "
-            "`blend-timid-direct` obstacle runs (MAP-Elites first), in increasing order of human_variation (the most nearly optimal human first), the first whose "
-            "re-run collides. The paper's Fig. 'obstacle examples'; hindsight optimisation on the same scenario "
-            "follows.",
+            "`blend-timid-direct` obstacle runs (MAP-Elites first), in increasing order of human_variation "
+            "(the most nearly optimal human first), the first whose re-run collides. The paper's Fig. "
+            "'obstacle examples'; hindsight optimisation on the same scenario follows.",
             blend, collision_key, lambda rep: rep.result.outcome == "collision",
             extra=lambda rep: self._variant("c-same-with-ho", rep, "with hindsight optimisation", policy="ho"))
 
