@@ -136,6 +136,20 @@ def _fmt_p(p: float) -> str:
     return "< 0.001" if p < 0.001 else f"{p:.3f}"
 
 
+def _shown(path: Path) -> str:
+    """A run directory as the report shows it: relative to the working directory when inside it."""
+    try:
+        return str(Path(path).relative_to(Path.cwd().resolve()))
+    except ValueError:
+        return str(path)
+
+
+def _p_relation(p: float) -> str:
+    """``'= 0.012'`` or ``'< 0.001'``: a p-value after the letter p."""
+    text = _fmt_p(p)
+    return text if text.startswith("<") else f"= {text}"
+
+
 def _fmt_f(x: float, nd: int = 2) -> str:
     if x is None or not math.isfinite(x):
         return "n/a"
@@ -796,7 +810,7 @@ class _Builder:
                 d("Pairs that differ: " + "; ".join(
                     f"{SPACE_TITLES.get(r['space'], r['space'])}: "
                     + (f"{r['a']} > {r['b']}" if r["diff"] > 0 else f"{r['b']} > {r['a']}")
-                    + f" (p = {_fmt_p(r['p_bonf'])})" for r in differs) + ".", "")
+                    + f" (p {_p_relation(r['p_bonf'])})" for r in differs) + ".", "")
             else:
                 d("No pair differs after the correction.", "")
             # The paper's hypothesis, checked on these runs.
@@ -1024,7 +1038,8 @@ class _Builder:
         mtext = ", ".join(f"{k} {v:.4g}" for k, v in sorted(meas.items()))
         match = ("re-run time equals the logged time" if rep.matches_log
                  else f"re-run time differs from the logged {rep.logged:.2f} s")
-        d(f"Evaluation id **{rep.eval_id}** of `{r.path}` ({how}); logged time {float(rec['assessment']):.2f} s, "
+        d(f"Evaluation id **{rep.eval_id}** of `{_shown(r.path)}` ({how}); "
+          f"logged time {float(rec['assessment']):.2f} s, "
           f"re-run ({rep.policy}, {r.config.sim}, {res.rate_hz:g} Hz): **{res.outcome}** after "
           f"{res.assessment:.2f} s, final belief [{', '.join(f'{b:.3f}' for b in res.final_belief)}] "
           f"(human's goal g{rep.scenario.human_goal}); {match}.", "")
@@ -1125,7 +1140,7 @@ class _Builder:
         rows = []
         for r in self.all_runs:
             c = r.config
-            rows.append([f"`{r.path}`", c.space, str(c.goals), c.algorithm, c.policy, str(c.seed),
+            rows.append([f"`{_shown(r.path)}`", c.space, str(c.goals), c.algorithm, c.policy, str(c.seed),
                          f"{r.status.recorded}/{c.evaluations}",
                          "finished" if r.finished else f"{r.status.state} {r.status.detail}".strip()])
         d.table(["run directory", "space", "goals", "algorithm", "policy", "seed", "evaluations", "state"], rows)
