@@ -787,6 +787,20 @@ class _Builder:
                           _fmt_p(r["p"]) if r["source"] != "residual" else "-"] for r in res.rows])
             else:
                 d(f"Two-way ANOVA: {res.reason}.", "")
+            paper_algs = ("map-elites", "cma-es", "random")
+            sub = df[df["algorithm"].isin(paper_algs)]
+            if res.ok and set(df["algorithm"]) - set(paper_algs) and sub["algorithm"].nunique() >= 2:
+                res3 = two_way_anova(sub, metric)
+                stats_json["anova_paper_algorithms"] = res3.rows if res3.ok else res3.reason
+                inter = next((r for r in res3.rows if r["source"] == "algorithm x space"), None) if res3.ok else None
+                resid3 = next((r["df"] for r in res3.rows if r["source"] == "residual"), float("nan")) if res3.ok \
+                    else float("nan")
+                main = next((r for r in res3.rows if r["source"] == "algorithm"), None) if res3.ok else None
+                d("The same ANOVA on the paper's algorithms only (" + ", ".join(paper_algs) + "): "
+                  + (f"algorithm F({main['df']:.0f},{resid3:.0f}) = {_fmt_f(main['F'])}, p {_p_relation(main['p'])}; "
+                     f"interaction algorithm x space F({inter['df']:.0f},{resid3:.0f}) = {_fmt_f(inter['F'])}, "
+                     f"p {_p_relation(inter['p'])}." if inter is not None and main is not None
+                     else f"{res3.reason}."), "")
             sme = simple_main_effects(df, metric)
             stats_json["simple_main_effects"] = sme
             d("Simple main effects of the algorithm within each behaviour space (one-way ANOVA):", "")
