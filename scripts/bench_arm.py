@@ -2,7 +2,7 @@
 """Benchmark JacoArm: wall time per 10 s episode and tracking error, per mode and control rate.
 
 An episode = ``reset(scene)`` then, per control tick, ``step(twist, dt)``, ``ee_pose()``,
-``joint_state()`` and ``obstacle_contact()`` (what ``sa_qd_worker.episode`` calls), with a
+``joint_state()`` and ``obstacle_contact()`` (what ``sa_qd_worker.sim.episode`` calls), with a
 smooth varying command (0.02-0.1 m/s) and an obstacle sphere off the path. Tracking error =
 distance of the grasp point from the integrated reference after each tick. The last row,
 kinematic at the physics rate (240 Hz), is the "Jacobian re-evaluated every physics
@@ -23,9 +23,9 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from sa_qd_assist import frame
-from sa_qd_assist.scene import Goal, Scene
-from sa_qd_worker.arm import JacoArm
+from sa_qd_assist.core import frame
+from sa_qd_assist.core.scene import Goal, Scene
+from sa_qd_worker.sim.arm import JacoArm
 
 
 def bench_scene() -> Scene:

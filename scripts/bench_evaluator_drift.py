@@ -15,8 +15,8 @@ import time
 
 import numpy as np
 
-from sa_qd_worker.episode import evaluate_scenario
-from sa_qd_worker.scenario import Scenario
+from sa_qd_assist.core.scenario import Scenario
+from sa_qd_worker.sim.episode import evaluate_scenario
 
 
 def scenarios(n: int) -> list[dict]:

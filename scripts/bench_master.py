@@ -26,9 +26,9 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from sa_qd_worker.processes import RosProcessGroup  # noqa: E402
+from sa_qd_worker.ros.processes import RosProcessGroup  # noqa: E402
 
-SA_QD = [sys.executable, "-m", "sa_qd_master.cli"]
+SA_QD = [sys.executable, "-m", "sa_qd_master.cli.main"]
 
 
 class _InstantEvaluator:
@@ -41,7 +41,7 @@ class _InstantEvaluator:
         return 4
 
     def submit(self, eval_id, scenario, options) -> None:
-        from sa_qd_master.search_loop import EvalOutcome
+        from sa_qd_master.runs.search_loop import EvalOutcome
 
         res = self._results[self._i % len(self._results)]
         self._i += 1
@@ -53,9 +53,9 @@ class _InstantEvaluator:
 
 
 def master_overhead(n: int, tmp: Path) -> float:
-    from sa_qd_master.config import RunConfig
-    from sa_qd_master.search_loop import run_search
-    from sa_qd_worker.episode import evaluate_scenario
+    from sa_qd_master.runs.config import RunConfig
+    from sa_qd_master.runs.search_loop import run_search
+    from sa_qd_worker.sim.episode import evaluate_scenario
 
     sample = [evaluate_scenario({"goals": [[0.05 + 0.01 * i, 0.1], [0.2, 0.15]], "human_goal": 0,
                                  "disturbances": [0.01 * (i % 5 - 2)] * 5, "obstacle": None}, {"rate_hz": 10})
@@ -71,7 +71,7 @@ def run_master(args: list[str], env_group: RosProcessGroup | None) -> tuple[floa
     if env_group is None:
         subprocess.run([*SA_QD, "master", *args], check=True, capture_output=True)
     else:
-        p = env_group.python("-m", "sa_qd_master.cli", "master", *args, name="master")
+        p = env_group.python("-m", "sa_qd_master.cli.main", "master", *args, name="master")
         out, _ = p.communicate()
         if p.returncode != 0:
             raise RuntimeError(out.decode(errors="replace"))
@@ -84,10 +84,10 @@ def run_master(args: list[str], env_group: RosProcessGroup | None) -> tuple[floa
 def ros_rate(n_workers: int, n: int, rate: float, tmp: Path) -> float:
     with RosProcessGroup(log_dir=tmp / f"log{n_workers}") as group:
         for i in range(n_workers):
-            group.python("-m", "sa_qd_master.cli", "worker", "--id", f"b{i}", "--no-bags", name=f"w{i}",
+            group.python("-m", "sa_qd_master.cli.main", "worker", "--id", f"b{i}", "--no-bags", name=f"w{i}",
                          stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         out = tmp / f"ros{n_workers}"
-        p = group.python("-m", "sa_qd_master.cli", "master", "--algorithm", "random", "--space",
+        p = group.python("-m", "sa_qd_master.cli.main", "master", "--algorithm", "random", "--space",
                          "distance-variation", "--evaluations", str(n), "--seed", "0", "--rate", str(rate),
                          "--out", str(out), "--quiet", "--no-plots", "--wait-workers", str(n_workers), name="m")
         text, _ = p.communicate()
@@ -136,9 +136,9 @@ def main() -> int:
             else:
                 with RosProcessGroup(log_dir=tmp / "logfull") as group:
                     for i in range(2):
-                        group.python("-m", "sa_qd_master.cli", "worker", "--id", f"f{i}", "--no-bags",
+                        group.python("-m", "sa_qd_master.cli.main", "worker", "--id", f"f{i}", "--no-bags",
                                      name=f"fw{i}", stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-                    p = group.python("-m", "sa_qd_master.cli", "master", *cmd, "--wait-workers", "2", name="fm")
+                    p = group.python("-m", "sa_qd_master.cli.main", "master", *cmd, "--wait-workers", "2", name="fm")
                     text, _ = p.communicate()
                     if p.returncode != 0:
                         raise RuntimeError(text.decode(errors="replace"))

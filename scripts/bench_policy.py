@@ -28,7 +28,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from sa_qd_assist.policies import POLICY_NAMES
+from sa_qd_assist.policies.registry import POLICY_NAMES
 
 ROOT = Path(__file__).resolve().parents[1]
 POLICIES = POLICY_NAMES
@@ -36,7 +36,7 @@ SCENES = ("2 goals", "3 goals", "obstacle")
 
 
 def _scenarios() -> dict:
-    from sa_qd_worker.scenario import Scenario, load_scenario
+    from sa_qd_assist.core.scenario import Scenario, load_scenario
 
     return {
         "2 goals": load_scenario(ROOT / "examples" / "scenarios" / "column.json"),
@@ -47,9 +47,9 @@ def _scenarios() -> dict:
 
 def record_inputs() -> dict:
     """{(scene, policy): (scene object, [(ee_pos, ee_quat, user_twist, dt), ...])} of one episode each."""
-    from sa_qd_assist.policies import make_policy
-    from sa_qd_worker.episode import Episode, shared_arm
-    from sa_qd_worker.human_model import SimulatedHuman
+    from sa_qd_assist.policies.registry import make_policy
+    from sa_qd_worker.sim.episode import Episode, shared_arm
+    from sa_qd_worker.sim.human_model import SimulatedHuman
 
     out = {}
     for label, scenario in _scenarios().items():
@@ -70,7 +70,7 @@ def record_inputs() -> dict:
 
 def time_policies(recorded: dict, repeats: int) -> dict:
     """{"scene|policy": µs per act call} with the sa_qd_assist importable now."""
-    from sa_qd_assist.policies import make_policy
+    from sa_qd_assist.policies.registry import make_policy
 
     out = {}
     for (label, name), (scene, calls) in recorded.items():

@@ -66,9 +66,9 @@ def _bag_info(path: Path) -> tuple[float, dict]:
 def bench_layout(layout: str, executor: str, n: int, policy: str, tmp: Path) -> dict:
     """One worker configuration. ROS and in-process evaluations are interleaved (one of
     each per scenario), so both see the same machine load."""
-    from sa_qd_worker.episode import evaluate_scenario
-    from sa_qd_worker.processes import RosProcessGroup
-    from sa_qd_worker.ros_client import WorkerClient
+    from sa_qd_worker.ros.processes import RosProcessGroup
+    from sa_qd_worker.ros.ros_client import WorkerClient
+    from sa_qd_worker.sim.episode import evaluate_scenario
 
     tag = f"{layout}-{executor}"
     t_ros = t_in = 0.0
@@ -77,7 +77,7 @@ def bench_layout(layout: str, executor: str, n: int, policy: str, tmp: Path) -> 
     lat: list[dict] = []
     with RosProcessGroup(log_dir=tmp / f"log-{tag}") as group:
         log = tmp / f"worker-{tag}.log"
-        proc = group.python("-m", "sa_qd_master.cli", "worker", "--id", "bench", "--nodes", layout,
+        proc = group.python("-m", "sa_qd_master.cli.main", "worker", "--id", "bench", "--nodes", layout,
                             "--executor", executor, "--bag-dir", str(tmp / f"bags-{tag}"), "--assist", policy,
                             name="worker", stdout=log.open("wb"), cwd=str(ROOT))
         _wait_ready(log, proc)
@@ -119,7 +119,7 @@ def bench_layout(layout: str, executor: str, n: int, policy: str, tmp: Path) -> 
 
 def bench_bag_writer(bench_dir: Path, reps: int = 20) -> dict:
     """Offline: re-write a recorded evaluation's messages with each compression [ms, KB]."""
-    from sa_qd_worker.bag import BagRecorder, read_messages
+    from sa_qd_worker.ros.bag import BagRecorder, read_messages
 
     src = next(iter(sorted(bench_dir.glob("bags-*/bench-zstd/*"))), None)
     if src is None:

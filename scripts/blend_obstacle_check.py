@@ -19,11 +19,11 @@ from collections.abc import Callable
 
 import numpy as np
 
-from sa_qd_assist.blending import BlendingPolicy
-from sa_qd_assist.hindsight import HindsightPolicy
-from sa_qd_worker.episode import Episode, shared_arm
-from sa_qd_worker.human_model import SimulatedHuman
-from sa_qd_worker.scenario import Obstacle, Scenario
+from sa_qd_assist.core.scenario import Obstacle, Scenario
+from sa_qd_assist.policies.blending import BlendingPolicy
+from sa_qd_assist.policies.hindsight import HindsightPolicy
+from sa_qd_worker.sim.episode import Episode, shared_arm
+from sa_qd_worker.sim.human_model import SimulatedHuman
 
 
 def outcome(scenario: Scenario, policy) -> str:

@@ -15,8 +15,8 @@ import time
 
 import numpy as np
 
-from sa_qd_worker.episode import run_episode, shared_arm
-from sa_qd_worker.scenario import Scenario
+from sa_qd_assist.core.scenario import Scenario
+from sa_qd_worker.sim.episode import run_episode, shared_arm
 
 
 def random_scenario(rng: np.random.Generator, n_goals: int) -> Scenario:

@@ -27,7 +27,7 @@ cleanup() {
     kill -KILL "$pid" 2>/dev/null || true
     wait "$pid" 2>/dev/null || true
   done
-  "$ROOT/.venv/bin/python" -m sa_qd_worker.processes --clean-shm >/dev/null 2>&1 || true
+  "$ROOT/.venv/bin/python" -m sa_qd_worker.ros.processes --clean-shm >/dev/null 2>&1 || true
   rm -rf "$LOGS"
 }
 trap cleanup EXIT

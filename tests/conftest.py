@@ -11,7 +11,7 @@ ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
-from sa_qd_worker.processes import RosProcessGroup  # noqa: E402
+from sa_qd_worker.ros.processes import RosProcessGroup  # noqa: E402
 
 
 @pytest.fixture

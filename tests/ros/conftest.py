@@ -44,7 +44,7 @@ def start_worker(ros_group, tmp_path):
     def start(*args: str, worker_id: str = "w1", bag_dir: Path | None = None, timeout_s: float = 60.0):
         log = tmp_path / f"worker-{worker_id}.log"
         bags = bag_dir or tmp_path / "bags"
-        proc = ros_group.python("-m", "sa_qd_master.cli", "worker", "--id", worker_id, "--bag-dir", str(bags),
+        proc = ros_group.python("-m", "sa_qd_master.cli.main", "worker", "--id", worker_id, "--bag-dir", str(bags),
                                 *args, name=f"worker-{worker_id}", stdout=log.open("wb"), cwd=str(ROOT))
         info = wait_for_line(log, proc, '{"event": "ready"', timeout_s)
         ros_group.apply_to_current_process()

@@ -14,7 +14,7 @@ import sys
 
 import pytest
 
-from sa_qd_worker.processes import RosProcessGroup
+from sa_qd_worker.ros.processes import RosProcessGroup
 
 pytestmark = pytest.mark.ros
 
@@ -63,11 +63,11 @@ def test_master_and_worker_in_separate_namespaces(two_hosts, tmp_path):
                             env={"ROS_AUTOMATIC_DISCOVERY_RANGE": "SUBNET",
                                  "FASTDDS_BUILTIN_TRANSPORTS": "UDPv4"})
     try:
-        group.start(["ip", "netns", "exec", worker_ns, sys.executable, "-m", "sa_qd_master.cli", "worker",
+        group.start(["ip", "netns", "exec", worker_ns, sys.executable, "-m", "sa_qd_master.cli.main", "worker",
                      "--id", "remote", "--no-bags"], name="worker", stdout=subprocess.DEVNULL,
                     stderr=subprocess.DEVNULL)
         out = tmp_path / "run"
-        master = group.start(["ip", "netns", "exec", master_ns, sys.executable, "-m", "sa_qd_master.cli",
+        master = group.start(["ip", "netns", "exec", master_ns, sys.executable, "-m", "sa_qd_master.cli.main",
                               "master", "--algorithm", "random", "--space", "distance-variation",
                               "--evaluations", "12", "--seed", "5", "--rate", "10", "--out", str(out),
                               "--quiet", "--no-plots", "--wait-workers", "1", "--wait-timeout", "60"],

@@ -18,12 +18,12 @@ SMALL = ["--set", "map_elites.n_init=8", "--set", "emitters.n_emitters=2", "--se
 
 
 def _worker(group, wid: str, tmp: Path, *extra: str):
-    return group.python("-m", "sa_qd_master.cli", "worker", "--id", wid, "--bag-dir", str(tmp / "bags" / wid),
+    return group.python("-m", "sa_qd_master.cli.main", "worker", "--id", wid, "--bag-dir", str(tmp / "bags" / wid),
                         *extra, name=f"worker-{wid}", stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
 
 
 def _master(group, out: Path, *args: str, wait: int = 2):
-    return group.python("-m", "sa_qd_master.cli", "master", "--out", str(out), "--quiet", "--no-plots",
+    return group.python("-m", "sa_qd_master.cli.main", "master", "--out", str(out), "--quiet", "--no-plots",
                         "--wait-workers", str(wait), "--wait-timeout", "60", *args, name="master")
 
 
@@ -93,7 +93,7 @@ def test_master_killed_and_resumed(ros_group, tmp_path):
     master.wait()
     before = len(_records(out))
     assert 0 < before < k
-    resumed = ros_group.python("-m", "sa_qd_master.cli", "master", "--resume", str(out), "--quiet", "--no-plots",
+    resumed = ros_group.python("-m", "sa_qd_master.cli.main", "master", "--resume", str(out), "--quiet", "--no-plots",
                                "--wait-workers", "2", name="master-resume")
     _finish(resumed)
     _assert_exact(out, k)

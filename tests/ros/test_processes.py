@@ -7,7 +7,7 @@ import time
 
 import pytest
 
-from sa_qd_worker.processes import RosProcessGroup, _fastdds_shm_files
+from sa_qd_worker.ros.processes import RosProcessGroup, _fastdds_shm_files
 
 NODE = """
 import rclpy, sys
@@ -48,7 +48,7 @@ def test_group_ends_processes_and_cleans_shm(tmp_path, stubborn):
 
 
 def test_unique_domain_ids_differ():
-    from sa_qd_worker.processes import unique_domain_id
+    from sa_qd_worker.ros.processes import unique_domain_id
 
     ids = {unique_domain_id() for _ in range(20)}
     assert len(ids) > 10

@@ -39,8 +39,8 @@ def test_bag_per_evaluation_read_by_both_readers(start_worker, tmp_path):
     from mcap_ros2.decoder import DecoderFactory
     from rosbags.highlevel import AnyReader
 
-    from sa_qd_worker.bag import typestore
-    from sa_qd_worker.ros_client import WorkerClient
+    from sa_qd_worker.ros.bag import typestore
+    from sa_qd_worker.ros.ros_client import WorkerClient
 
     start_worker()
     results = []
@@ -84,7 +84,7 @@ def test_bag_per_evaluation_read_by_both_readers(start_worker, tmp_path):
 
 
 def test_bag_compression_none_and_record_false(start_worker, tmp_path):
-    from sa_qd_worker.ros_client import WorkerClient
+    from sa_qd_worker.ros.ros_client import WorkerClient
 
     start_worker()
     with WorkerClient(worker_id="w1", discover_timeout_s=20) as client:
@@ -103,7 +103,7 @@ def test_killed_worker_leaves_only_a_partial_bag(start_worker, tmp_path):
     import subprocess
     import sys
 
-    from sa_qd_worker.ros_client import WorkerClient, make_request
+    from sa_qd_worker.ros.ros_client import WorkerClient, make_request
 
     proc, _ = start_worker("--assist", "external")  # no assistance node: the episode waits
     with WorkerClient(worker_id="w1", discover_timeout_s=20) as client:
@@ -118,6 +118,6 @@ def test_killed_worker_leaves_only_a_partial_bag(start_worker, tmp_path):
         proc.wait(timeout=10)
     assert not (tmp_path / "bags" / "killed" / "eval_7_w1").exists()
     assert not list(partial.rglob("metadata.yaml"))
-    out = subprocess.run([sys.executable, "-m", "sa_qd_master.cli", "replay", str(partial)],
+    out = subprocess.run([sys.executable, "-m", "sa_qd_master.cli.main", "replay", str(partial)],
                          capture_output=True, text=True, timeout=60)
     assert out.returncode == 2 and "not a complete rosbag2 folder" in out.stderr

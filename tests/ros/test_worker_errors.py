@@ -16,7 +16,7 @@ pytestmark = pytest.mark.ros
 
 
 def test_malformed_requests_refused_then_served(start_worker):
-    from sa_qd_worker.ros_client import WorkerClient, make_request
+    from sa_qd_worker.ros.ros_client import WorkerClient, make_request
 
     start_worker()
     good = SCENARIOS["two_goals"]
@@ -45,7 +45,7 @@ def test_malformed_requests_refused_then_served(start_worker):
 
 
 def test_missing_assistance_node_is_an_error_not_a_hang(start_worker):
-    from sa_qd_worker.ros_client import WorkerClient
+    from sa_qd_worker.ros.ros_client import WorkerClient
 
     start_worker("--assist", "external")
     with WorkerClient(worker_id="w1", discover_timeout_s=20) as client:
@@ -56,7 +56,7 @@ def test_missing_assistance_node_is_an_error_not_a_hang(start_worker):
 
 
 def test_node_going_silent_mid_episode_is_a_tick_timeout(start_worker, start_node):
-    from sa_qd_worker.ros_client import WorkerClient
+    from sa_qd_worker.ros.ros_client import WorkerClient
 
     start_worker("--assist", "external")
     start_node("external_assist.py", "--ns", "/sa_qd/workers/w1", "--stop-after", "5", ready="ready")

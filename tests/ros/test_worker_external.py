@@ -16,8 +16,8 @@ pytestmark = pytest.mark.ros
 def test_external_assistance_node_through_remapped_topics(start_worker, start_node):
     """Worker --assist external; the external node publishes its command on /ext/robot_cmd and
     the worker is told so with ``--ros-args -r cmd_vel:=/ext/robot_cmd``."""
-    from sa_qd_worker.bag import read_messages
-    from sa_qd_worker.ros_client import WorkerClient
+    from sa_qd_worker.ros.bag import read_messages
+    from sa_qd_worker.ros.ros_client import WorkerClient
 
     start_worker("--assist", "external", "--ros-args", "-r", "cmd_vel:=/ext/robot_cmd")
     start_node("external_assist.py", "--ns", "/sa_qd/workers/w1", "--ros-args", "-r", "cmd_vel:=/ext/robot_cmd",
@@ -41,9 +41,9 @@ def test_external_assistance_node_through_remapped_topics(start_worker, start_no
 def test_remapped_topic_with_separate_processes(start_worker):
     """``--ros-args -r ee_pose:=arm/pose`` reaches every node, children included; results stay
     identical to in-process."""
-    from sa_qd_worker.bag import read_messages
-    from sa_qd_worker.episode import evaluate_scenario
-    from sa_qd_worker.ros_client import WorkerClient
+    from sa_qd_worker.ros.bag import read_messages
+    from sa_qd_worker.ros.ros_client import WorkerClient
+    from sa_qd_worker.sim.episode import evaluate_scenario
 
     start_worker("--nodes", "processes", "--ros-args", "-r", "ee_pose:=arm/pose")
     with WorkerClient(worker_id="w1", discover_timeout_s=20) as client:

@@ -16,8 +16,8 @@ def _compare(ros: dict, ref: dict) -> dict:
 
 
 def test_ros_matches_in_process_every_policy(start_worker):
-    from sa_qd_worker.episode import evaluate_scenario
-    from sa_qd_worker.ros_client import WorkerClient
+    from sa_qd_worker.ros.ros_client import WorkerClient
+    from sa_qd_worker.sim.episode import evaluate_scenario
 
     start_worker("--nodes", "inprocess")
     with WorkerClient(worker_id="w1", discover_timeout_s=20) as client:
@@ -32,8 +32,8 @@ def test_ros_matches_in_process_every_policy(start_worker):
 def test_ros_matches_in_process_separate_processes(start_worker):
     """Same with the human and assistance nodes in their own processes (policy switched
     through the assistance node's parameter service), and at another rate."""
-    from sa_qd_worker.episode import evaluate_scenario
-    from sa_qd_worker.ros_client import WorkerClient
+    from sa_qd_worker.ros.ros_client import WorkerClient
+    from sa_qd_worker.sim.episode import evaluate_scenario
 
     start_worker("--nodes", "processes", "--assist", "blend-timid")
     with WorkerClient(worker_id="w1", discover_timeout_s=20) as client:
@@ -46,9 +46,9 @@ def test_ros_matches_in_process_separate_processes(start_worker):
 
 def test_evaluate_over_ros_function(start_worker):
     """The client entry used by ``sa-qd evaluate --transport ros``: same keys as in-process."""
-    from sa_qd_worker.episode import evaluate_scenario
-    from sa_qd_worker.ros_client import evaluate_over_ros
-    from sa_qd_worker.scenario import Scenario
+    from sa_qd_assist.core.scenario import Scenario
+    from sa_qd_worker.ros.ros_client import evaluate_over_ros
+    from sa_qd_worker.sim.episode import evaluate_scenario
 
     start_worker()
     scenario = Scenario.from_dict(SCENARIOS["obstacle"])
@@ -62,8 +62,8 @@ def test_evaluate_over_ros_function(start_worker):
 
 def test_ros_matches_in_process_single_threaded_executor(start_worker):
     """The fallback executor (--executor single) gives the same, bit-identical results."""
-    from sa_qd_worker.episode import evaluate_scenario
-    from sa_qd_worker.ros_client import WorkerClient
+    from sa_qd_worker.ros.ros_client import WorkerClient
+    from sa_qd_worker.sim.episode import evaluate_scenario
 
     _, info = start_worker("--executor", "single")
     assert info["executor"] == "single"

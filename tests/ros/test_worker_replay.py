@@ -19,7 +19,7 @@ pytestmark = pytest.mark.ros
 
 
 def _bag_hashes(path: Path) -> dict[str, list[str]]:
-    from sa_qd_worker.bag import read_messages
+    from sa_qd_worker.ros.bag import read_messages
 
     out: dict[str, list[str]] = defaultdict(list)
     for topic, _, _, raw in read_messages(path, deserialize=False):
@@ -28,7 +28,7 @@ def _bag_hashes(path: Path) -> dict[str, list[str]]:
 
 
 def _evaluate_one(start_worker, ros_group, worker_proc_holder) -> Path:
-    from sa_qd_worker.ros_client import WorkerClient
+    from sa_qd_worker.ros.ros_client import WorkerClient
 
     proc, _ = start_worker()
     with WorkerClient(worker_id="w1", discover_timeout_s=20) as client:
@@ -51,7 +51,7 @@ def test_replay_republishes_recorded_messages(start_worker, start_node, ros_grou
     counter = start_node("raw_counter.py", str(out), *specs, ready="counter ready")
     log = tmp_path / "replay.log"
     t0 = time.monotonic()
-    replay = ros_group.python("-m", "sa_qd_master.cli", "replay", str(bag), "--rate", "4", "--delay", "0.2",
+    replay = ros_group.python("-m", "sa_qd_master.cli.main", "replay", str(bag), "--rate", "4", "--delay", "0.2",
                               *[a for t in counted for a in ("--wait-for", t)],
                               "--ros-args", "-r", f"{ns}/clock:=/replayed_clock",
                               name="replay", stdout=log.open("wb"), cwd=str(ROOT))
@@ -75,7 +75,7 @@ def test_replay_republishes_recorded_messages(start_worker, start_node, ros_grou
 def test_replay_resimulate_and_plot(start_worker, ros_group, tmp_path):
     bag = _evaluate_one(start_worker, ros_group, None)
     png = tmp_path / "episode.png"
-    out = subprocess.run([sys.executable, "-m", "sa_qd_master.cli", "replay", str(bag), "--resimulate",
+    out = subprocess.run([sys.executable, "-m", "sa_qd_master.cli.main", "replay", str(bag), "--resimulate",
                           "--plot", str(png)], capture_output=True, text=True, timeout=120, cwd=str(ROOT))
     assert out.returncode == 0, out.stderr
     report = json.loads(out.stdout.strip().splitlines()[-1])

@@ -1,0 +1,176 @@
+"""Measures (behavioural characteristics) of a scenario and their archive ranges.
+
+Paper frame, metres. The rationality measure (BC3) lives in :mod:`sa_qd_worker.sim.rationality`.
+
+==========================  ==============  =====  =========================================
+name                        range           bins   definition
+==========================  ==============  =====  =========================================
+goal_distance (BC1)         [0, 0.32]       25     ``|g_H - g_N|``, g_N the nearest other goal
+human_variation (BC2)       [0, 0.112]      100    ``sqrt(sum_i d_i^2)`` (max sqrt(5) * 0.05)
+rationality (BC3)           [0, 1000]       101    MAP beta; grid 0, 10, ..., 1000
+objects_x_distance          [0, 0.25]       25     ``|g_H.x - obstacle.x|`` (obstacle study)
+collision                   [0, 1]          2      1 if the end effector hit the obstacle
+==========================  ==============  =====  =========================================
+
+``objects_x_distance`` is computed by :func:`objects_lateral_distance` (the measure name is
+the one the search spaces and the episode use). The paper gives no range for it; we use
+[0, 0.25], the width of the goal region, in 1 cm bins: the informative gaps are those below
+the sphere radius (<= 0.1 m), where the straight path runs into the obstacle. Larger gaps
+(the obstacle's x reaches [-0.1, 0.35]) go to the last cell through :func:`clip_measures`,
+which reports the clipping.
+
+With 101 uniform bins over [0, 1000] each rationality grid value 10 k falls in bin k
+(``floor(10 k * 101 / 1000) = k`` for k <= 99, and 1000 sits on the upper edge).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from sa_qd_assist.core.scenario import Scenario
+
+__all__ = [
+    "MEASURE_SPECS",
+    "MeasureSpec",
+    "clip_measures",
+    "collision",
+    "goal_distance",
+    "human_variation",
+    "measure_specs",
+    "objects_lateral_distance",
+]
+
+
+@dataclass(frozen=True)
+class MeasureSpec:
+    """Archive range and resolution of one measure.
+
+    Attributes:
+        name (str): measure name.
+        low (float), high (float): inclusive range, low < high.
+        bins (int): number of uniform archive cells along this measure, >= 1.
+    """
+
+    name: str
+    low: float
+    high: float
+    bins: int
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.low) and math.isfinite(self.high) and self.low < self.high):
+            raise ValueError(
+                f"MeasureSpec {self.name}: expected finite low < high, "
+                f"got [{self.low}, {self.high}]"
+            )
+        if isinstance(self.bins, bool) or int(self.bins) != self.bins or self.bins < 1:
+            raise ValueError(
+                f"MeasureSpec {self.name}: expected bins an integer >= 1, got {self.bins!r}"
+            )
+
+
+MEASURE_SPECS: dict[str, MeasureSpec] = {
+    s.name: s
+    for s in (
+        MeasureSpec("goal_distance", 0.0, 0.32, 25),
+        MeasureSpec("human_variation", 0.0, 0.112, 100),
+        MeasureSpec("rationality", 0.0, 1000.0, 101),
+        MeasureSpec("objects_x_distance", 0.0, 0.25, 25),
+        MeasureSpec("collision", 0.0, 1.0, 2),
+    )
+}
+
+
+def measure_specs(names: Sequence[str]) -> tuple[MeasureSpec, ...]:
+    """The specs of the named measures, in order.
+
+    Raises:
+        ValueError: an unknown name (the message lists the known ones).
+    """
+    unknown = [n for n in names if n not in MEASURE_SPECS]
+    if unknown:
+        raise ValueError(f"unknown measure(s) {unknown}; expected one of {sorted(MEASURE_SPECS)}")
+    return tuple(MEASURE_SPECS[n] for n in names)
+
+
+def goal_distance(scenario: Scenario) -> float:
+    """BC1: distance from the human goal to the nearest other goal [m], paper frame.
+
+    Raises:
+        ValueError: the scenario has a single goal (the measure is undefined there and
+            is not used by the one-goal obstacle study).
+    """
+    if scenario.n_goals < 2:
+        raise ValueError(
+            f"goal_distance: expected a scenario with >= 2 goals, got {scenario.n_goals}"
+        )
+    gx, gy = scenario.goals[scenario.human_goal]
+    return min(
+        math.hypot(x - gx, y - gy)
+        for i, (x, y) in enumerate(scenario.goals)
+        if i != scenario.human_goal
+    )
+
+
+def human_variation(scenario: Scenario) -> float:
+    """BC2: root sum of squares of the 5 disturbances [m]; 0 for a straight user."""
+    return math.sqrt(sum(d * d for d in scenario.disturbances))
+
+
+def objects_lateral_distance(scenario: Scenario) -> float:
+    """Measure ``objects_x_distance``: ``|x of human goal - x of obstacle|`` [m], paper frame.
+
+    Raises:
+        ValueError: the scenario has no obstacle.
+    """
+    if scenario.obstacle is None:
+        raise ValueError("objects_lateral_distance: expected a scenario with an obstacle, got none")
+    return abs(scenario.goals[scenario.human_goal][0] - scenario.obstacle.x)
+
+
+def collision(result: Any) -> float:
+    """Collision BC: 1.0 if the episode's end effector touched the obstacle, else 0.0.
+
+    Args:
+        result: a bool (or numpy bool), or an episode result with a boolean
+            ``collision`` attribute.
+    Raises:
+        ValueError: neither a bool nor an object with a boolean ``collision``.
+    """
+    value = getattr(result, "collision", result)
+    if not isinstance(value, (bool, np.bool_)):
+        raise ValueError(
+            f"collision: expected a bool or a result with a bool .collision, got {value!r}"
+        )
+    return 1.0 if value else 0.0
+
+
+def clip_measures(
+    values: Sequence[float] | np.ndarray, specs: Sequence[MeasureSpec]
+) -> tuple[np.ndarray, list[str]]:
+    """Clip measure values into their specs' ranges.
+
+    Args:
+        values (array-like): (m,) measure values, one per spec.
+        specs: (m,) specs, in the same order.
+    Returns:
+        ``(clipped, names)``: (m,) float64 values inside ``[low, high]``, and the names of
+        the measures that had to be clipped (empty when all were in range).
+    Raises:
+        ValueError: length mismatch, or a NaN value (it cannot be placed in a cell).
+    """
+    arr = np.array(values, dtype=np.float64).reshape(-1)
+    if arr.shape[0] != len(specs):
+        raise ValueError(f"values: expected {len(specs)} values (one per spec), got {arr.shape[0]}")
+    bad = [s.name for s, v in zip(specs, arr, strict=True) if math.isnan(v)]
+    if bad:
+        raise ValueError(f"values: NaN for measure(s) {bad}")
+    low = np.array([s.low for s in specs])
+    high = np.array([s.high for s in specs])
+    clipped = np.clip(arr, low, high)
+    names = [s.name for s, v, c in zip(specs, arr, clipped, strict=True) if v != c]
+    return clipped, names

@@ -1,0 +1,188 @@
+"""Linear policy blending (Dragan & Srinivasa) as the paper ran it.
+
+The belief comes from the same goal predictor updates as hindsight optimization (same Q and
+V, from the user's twist). The robot's autonomous command is the hindsight-style per-goal
+action (``-grad V / 40``, rotation ``/ 0.05``, damped inside 2 cm and pi/12; sphere-wrapping
+direction when obstacle-aware) of the most probable goal (ties: the lowest goal index), plus
+the potential-field push when near the obstacle. The push is part of the robot's command, so
+it is scaled by ``alpha`` like the rest of it (the user's share is not corrected): this is the
+blending the paper found unsafe near obstacles. Command = ``alpha * robot + (1 - alpha) * user``.
+
+Arbitration on confidence = top probability - second probability (1 with one goal):
+aggressive ``alpha = 1 if conf >= 0.4 else 0``; timid ``alpha = clip(1.5 * (conf - 0.4), 0, 0.6)``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from sa_qd_assist.policies import costs, obstacle_path
+from sa_qd_assist.policies.goal_predictor import MAX_PROB_ANY_GOAL, GoalPredictor
+from sa_qd_assist.policies.hindsight import (
+    OBSTACLE_MARGIN,
+    OBSTACLE_PUSH_SPEED,
+    GoalEvaluator,
+    RawEvaluation,
+    TickEvaluation,
+    act_inputs,
+    check_policy_params,
+)
+
+if TYPE_CHECKING:  # pragma: no cover
+    from sa_qd_assist.core.scene import Scene
+
+BLEND_MODES: tuple[str, ...] = ("timid", "aggressive")
+#: Confidence from which the robot gets a share [-].
+CONFIDENCE_THRESHOLD: float = 0.4
+#: Timid slope [1/confidence] and cap.
+TIMID_SLOPE: float = 1.5
+TIMID_MAX_ALPHA: float = 0.6
+
+
+def blend_alpha(confidence: float, mode: str) -> float:
+    """Arbitration weight of the robot for a confidence in [0, 1].
+
+    Args:
+        confidence: top minus second goal probability.
+        mode: ``'timid'`` or ``'aggressive'``.
+    Returns:
+        alpha in [0, 1]: aggressive 1 if confidence >= 0.4 else 0; timid
+        ``clip(1.5 * (confidence - 0.4), 0, 0.6)`` (0 at 0.4, 0.15 at 0.5, 0.6 from 0.8 up).
+    Raises:
+        ValueError: unknown mode or non-finite confidence.
+    """
+    if mode not in BLEND_MODES:
+        raise ValueError(f"mode: expected one of {BLEND_MODES}, got {mode!r}")
+    c = float(confidence)
+    if not math.isfinite(c):
+        raise ValueError(f"confidence: expected a finite value, got {confidence!r}")
+    if mode == "aggressive":
+        return 1.0 if c >= CONFIDENCE_THRESHOLD else 0.0
+    return min(max(TIMID_SLOPE * (c - CONFIDENCE_THRESHOLD), 0.0), TIMID_MAX_ALPHA)
+
+
+def confidence_of(probabilities: np.ndarray) -> float:
+    """Top minus second probability of a (n,) distribution; 1.0 when n == 1."""
+    return _confidence(np.asarray(probabilities, dtype=np.float64).ravel().tolist())
+
+
+def _confidence(p: Sequence[float]) -> float:
+    """:func:`confidence_of` of a sequence of floats."""
+    if len(p) == 1:
+        return 1.0
+    top, second = sorted(p, reverse=True)[:2]
+    return top - second
+
+
+class BlendingPolicy:
+    """Linear policy blending (policy interface of ``docs/design.md``).
+
+    Args:
+        mode: ``'timid'`` or ``'aggressive'``.
+        linear, action_apply_time, obstacle_aware, max_prob, obstacle_margin,
+        obstacle_push_speed, path_margin: as for :class:`sa_qd_assist.policies.hindsight.HindsightPolicy`.
+        name: policy name; default ``'blend-<mode>'``.
+    Raises:
+        ValueError: unknown mode or bad parameters.
+    """
+
+    def __init__(
+        self,
+        *,
+        mode: str = "timid",
+        linear: bool = True,
+        action_apply_time: float = costs.ACTION_APPLY_TIME,
+        obstacle_aware: bool = True,
+        max_prob: float = MAX_PROB_ANY_GOAL,
+        obstacle_margin: float = OBSTACLE_MARGIN,
+        obstacle_push_speed: float = OBSTACLE_PUSH_SPEED,
+        path_margin: float = obstacle_path.DEFAULT_MARGIN,
+        name: str | None = None,
+    ) -> None:
+        if mode not in BLEND_MODES:
+            raise ValueError(f"mode: expected one of {BLEND_MODES}, got {mode!r}")
+        check_policy_params(action_apply_time, obstacle_margin, obstacle_push_speed, path_margin)
+        self.path_margin = float(path_margin)
+        self.mode = mode
+        self.linear = bool(linear)
+        self.action_apply_time = float(action_apply_time)
+        self.obstacle_aware = bool(obstacle_aware)
+        self.max_prob = float(max_prob)
+        self.obstacle_margin = float(obstacle_margin)
+        self.obstacle_push_speed = float(obstacle_push_speed)
+        self.name = name if name is not None else f"blend-{mode}"
+        self._evaluator: GoalEvaluator | None = None
+        self._predictor: GoalPredictor | None = None
+        self._last_raw: RawEvaluation | None = None
+        self._last: TickEvaluation | None = None
+        self._alpha = float("nan")
+
+    def reset(self, scene: Scene) -> None:
+        """Start an episode in ``scene``: uniform belief, alpha nan until the first ``act``."""
+        self._evaluator = GoalEvaluator(
+            scene,
+            linear=self.linear,
+            action_apply_time=self.action_apply_time,
+            obstacle_aware=self.obstacle_aware,
+            obstacle_margin=self.obstacle_margin,
+            obstacle_push_speed=self.obstacle_push_speed,
+            path_margin=self.path_margin,
+        )
+        self._predictor = GoalPredictor(self._evaluator.n_goals, max_prob=self.max_prob)
+        self._last_raw = None
+        self._last = None
+        self._alpha = float("nan")
+
+    def act(
+        self, ee_pos: np.ndarray, ee_quat: np.ndarray, user_twist: np.ndarray, dt: float
+    ) -> np.ndarray:
+        """One control tick: ``alpha * robot + (1 - alpha) * user``.
+
+        Args:
+            ee_pos: (3,) end-effector position [m], base frame.
+            ee_quat: (4,) end-effector orientation, xyzw, base frame.
+            user_twist: (6,) user command [m/s, rad/s], base frame.
+            dt: control period [s] (> 0; not used by the reference's per-tick constants).
+        Returns:
+            (6,) float64 twist [m/s, rad/s], base frame.
+        Raises:
+            RuntimeError: called before ``reset``.
+            ValueError: badly shaped or non-finite inputs, dt <= 0.
+        """
+        if self._evaluator is None or self._predictor is None:
+            raise RuntimeError("act() called before reset(scene)")
+        p, q, u = act_inputs(ee_pos, ee_quat, user_twist, dt)
+        ev = self._evaluator._evaluate(p, q, u)
+        prob = self._predictor.update_lists(ev.q_values, ev.values)
+        self._last_raw, self._last = ev, None
+        robot = list(ev.actions[max(range(len(prob)), key=prob.__getitem__)])  # first most probable
+        push = self._evaluator._push(p)
+        if push is not None:
+            robot[0] += push[0]
+            robot[1] += push[1]
+            robot[2] += push[2]
+        alpha = self._alpha = blend_alpha(_confidence(prob), self.mode)
+        return np.array([alpha * r + (1.0 - alpha) * uj for r, uj in zip(robot, u, strict=True)], dtype=np.float64)
+
+    @property
+    def belief(self) -> np.ndarray:
+        """(n_goals,) goal probabilities; an empty (0,) array before ``reset``."""
+        if self._predictor is None:
+            return np.zeros(0)
+        return self._predictor.probabilities
+
+    @property
+    def alpha(self) -> float:
+        """Robot share of the last command (nan before the first ``act``)."""
+        return self._alpha
+
+    @property
+    def last_evaluation(self) -> TickEvaluation | None:
+        """V, Q and per-goal actions of the last tick (None before the first ``act``)."""
+        if self._last is None and self._last_raw is not None:
+            self._last = self._last_raw.to_arrays()
+        return self._last

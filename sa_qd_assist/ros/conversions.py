@@ -1,0 +1,345 @@
+"""Message <-> numpy / core-type conversions of the teleop topic contract (docs/topics.md).
+
+Pure functions over message objects: no ``rclpy`` import, no node. Every float64 crosses a
+message unchanged (no unit change, no float32 on the way), which is what makes an
+evaluation over ROS bit-identical to the in-process one.
+
+Conventions: twists are (6,) ``[vx, vy, vz, wx, wy, wz]`` [m/s, rad/s]; positions (3,) [m];
+quaternions (4,) ``(x, y, z, w)``; sim time stamps are ``tick * dt`` [s] rounded to ns.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+from builtin_interfaces.msg import Time
+from geometry_msgs.msg import Point, Pose, PoseStamped, Quaternion, Twist
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+
+from sa_qd_assist.core.scenario import Scenario, ScenarioError
+from sa_qd_assist.core.scene import Goal, Scene
+from sa_qd_msgs import msg as sa_msg
+
+__all__ = [
+    "BASE_FRAME",
+    "RESULT_KEYS",
+    "belief_from_msg",
+    "belief_msg",
+    "clock_msg",
+    "joint_state_msg",
+    "measures_msg",
+    "ns_to_time",
+    "pose_from_msg",
+    "pose_msg",
+    "request_field",
+    "result_dict_from_msg",
+    "result_msg",
+    "scenario_dict_from_msg",
+    "scenario_msg",
+    "scene_from_msg",
+    "scene_msg",
+    "stamp_ns",
+    "tick_ns",
+    "time_ns",
+    "twist_from_msg",
+    "twist_msg",
+]
+
+#: Default frame_id of every stamped message (the robot base frame).
+BASE_FRAME = "base_link"
+
+#: Keys of the result dict shared by the in-process and the ROS transport, in order
+#: (``EpisodeResult.to_dict()`` plus ``policy`` and ``wall_time``).
+RESULT_KEYS: tuple[str, ...] = (
+    "assessment", "reached", "collided", "ticks", "outcome", "measures", "clipped",
+    "raw_measures", "final_belief", "rate_hz", "sim", "policy", "wall_time",
+)
+
+
+# --- time -----------------------------------------------------------------------------------
+def tick_ns(tick: int, dt: float) -> int:
+    """Sim time of control tick ``tick`` [ns]: ``round(tick * dt * 1e9)``, dt [s]."""
+    return round(tick * dt * 1e9)
+
+
+def ns_to_time(ns: int) -> Time:
+    """A ``builtin_interfaces/Time`` from an integer time [ns] >= 0."""
+    sec, nanosec = divmod(int(ns), 1_000_000_000)
+    return Time(sec=sec, nanosec=nanosec)
+
+
+def time_ns(t: Time) -> int:
+    """Integer nanoseconds of a ``builtin_interfaces/Time``."""
+    return int(t.sec) * 1_000_000_000 + int(t.nanosec)
+
+
+def stamp_ns(msg: Any) -> int:
+    """``msg.header.stamp`` in ns."""
+    return time_ns(msg.header.stamp)
+
+
+def clock_msg(ns: int) -> Clock:
+    """``rosgraph_msgs/Clock`` at sim time ``ns``."""
+    return Clock(clock=ns_to_time(ns))
+
+
+# --- twist / pose / joints ------------------------------------------------------------------
+def twist_msg(twist: np.ndarray) -> Twist:
+    """(6,) twist [m/s, rad/s] -> ``geometry_msgs/Twist``.
+
+    Raises:
+        ValueError: not a finite (6,) array.
+    """
+    v = np.asarray(twist, dtype=np.float64)
+    if v.shape != (6,) or not np.all(np.isfinite(v)):
+        raise ValueError(f"twist: expected a finite (6,) array, got {v.tolist()}")
+    m = Twist()
+    m.linear.x, m.linear.y, m.linear.z = float(v[0]), float(v[1]), float(v[2])
+    m.angular.x, m.angular.y, m.angular.z = float(v[3]), float(v[4]), float(v[5])
+    return m
+
+
+def twist_from_msg(m: Twist) -> np.ndarray:
+    """``geometry_msgs/Twist`` -> (6,) float64 ``[vx, vy, vz, wx, wy, wz]``."""
+    return np.array([m.linear.x, m.linear.y, m.linear.z, m.angular.x, m.angular.y, m.angular.z],
+                    dtype=np.float64)
+
+
+def pose_msg(pos: np.ndarray, quat: np.ndarray, ns: int, frame_id: str = BASE_FRAME) -> PoseStamped:
+    """End-effector pose: pos (3,) [m], quat (4,) xyzw, stamp ``ns`` -> ``PoseStamped``."""
+    m = PoseStamped()
+    m.header.stamp = ns_to_time(ns)
+    m.header.frame_id = frame_id
+    p, q = m.pose.position, m.pose.orientation
+    p.x, p.y, p.z = float(pos[0]), float(pos[1]), float(pos[2])
+    q.x, q.y, q.z, q.w = float(quat[0]), float(quat[1]), float(quat[2]), float(quat[3])
+    return m
+
+
+def pose_from_msg(m: PoseStamped) -> tuple[np.ndarray, np.ndarray]:
+    """``PoseStamped`` -> (pos (3,) [m], quat (4,) xyzw), float64."""
+    p, q = m.pose.position, m.pose.orientation
+    return (np.array([p.x, p.y, p.z], dtype=np.float64),
+            np.array([q.x, q.y, q.z, q.w], dtype=np.float64))
+
+
+def joint_state_msg(names: Sequence[str], q: np.ndarray, qd: np.ndarray, ns: int,
+                    frame_id: str = BASE_FRAME) -> JointState:
+    """``sensor_msgs/JointState``: names (n,), q (n,) [rad], qd (n,) [rad/s], stamp ``ns``."""
+    m = JointState()
+    m.header.stamp = ns_to_time(ns)
+    m.header.frame_id = frame_id
+    m.name = list(names)
+    m.position = np.asarray(q, dtype=np.float64).tolist()
+    m.velocity = np.asarray(qd, dtype=np.float64).tolist()
+    return m
+
+
+# --- belief ---------------------------------------------------------------------------------
+def belief_msg(probabilities: np.ndarray, alpha: float, *, episode: int, ns: int,
+               frame_id: str = BASE_FRAME) -> sa_msg.Belief:
+    """``sa_qd_msgs/Belief`` from a policy's belief (n,) and blending alpha (nan for HO).
+
+    ``confidence`` = top probability minus the second one (1 with a single goal).
+    """
+    p = np.asarray(probabilities, dtype=np.float64).reshape(-1)
+    m = sa_msg.Belief()
+    m.header.stamp = ns_to_time(ns)
+    m.header.frame_id = frame_id
+    m.episode = int(episode)
+    m.probabilities = p.tolist()
+    if p.size >= 2:
+        top = np.sort(p)[::-1]
+        m.confidence = float(top[0] - top[1])
+    else:
+        m.confidence = 1.0
+    m.blend_alpha = float(alpha) if alpha is not None else math.nan
+    return m
+
+
+def belief_from_msg(m: sa_msg.Belief) -> tuple[np.ndarray, float]:
+    """``Belief`` -> (probabilities (n,) float64, blend_alpha)."""
+    return np.array(m.probabilities, dtype=np.float64), float(m.blend_alpha)
+
+
+# --- scenario -------------------------------------------------------------------------------
+def scenario_msg(scenario: Scenario | Mapping[str, Any]) -> sa_msg.Scenario:
+    """A :class:`Scenario` (or its JSON-contract dict, validated) -> ``sa_qd_msgs/Scenario``.
+
+    Raises:
+        ScenarioError: an invalid dict.
+    """
+    sc = scenario if isinstance(scenario, Scenario) else Scenario.from_dict(scenario)
+    m = sa_msg.Scenario()
+    m.goal_x = [float(x) for x, _ in sc.goals]
+    m.goal_y = [float(y) for _, y in sc.goals]
+    m.human_goal = int(sc.human_goal)
+    m.disturbances = [float(d) for d in sc.disturbances]
+    if sc.obstacle is not None:
+        m.obstacle.present = True
+        m.obstacle.x, m.obstacle.y = float(sc.obstacle.x), float(sc.obstacle.y)
+        m.obstacle.radius = float(sc.obstacle.radius)
+    return m
+
+
+def scenario_dict_from_msg(m: sa_msg.Scenario) -> dict[str, Any]:
+    """``sa_qd_msgs/Scenario`` -> the scenario's JSON-contract dict (not yet validated).
+
+    Raises:
+        ScenarioError: ``goal_x`` and ``goal_y`` of different lengths.
+    """
+    gx, gy = list(m.goal_x), list(m.goal_y)
+    if len(gx) != len(gy):
+        raise ScenarioError(f"scenario.goal_y: expected {len(gx)} entries (as goal_x), got {len(gy)}")
+    obstacle = None
+    if m.obstacle.present:
+        obstacle = {"x": float(m.obstacle.x), "y": float(m.obstacle.y), "radius": float(m.obstacle.radius)}
+    return {
+        "goals": [[float(x), float(y)] for x, y in zip(gx, gy, strict=True)],
+        "human_goal": int(m.human_goal),
+        "disturbances": [float(d) for d in m.disturbances],
+        "obstacle": obstacle,
+    }
+
+
+_FIELD_MAP = (
+    (re.compile(r"\bgoals\[(\d+)\]\[0\]"), r"scenario.goal_x[\1]"),
+    (re.compile(r"\bgoals\[(\d+)\]\[1\]"), r"scenario.goal_y[\1]"),
+    (re.compile(r"^goals\b"), "scenario.goal_x"),
+    (re.compile(r"^(human_goal|disturbances|obstacle)\b"), r"scenario.\1"),
+)
+
+
+def request_field(error: str) -> str:
+    """Rewrite a :class:`ScenarioError` message in the request's field names.
+
+    ``goals[1][0]: 0.31 outside [0, 0.25]`` -> ``scenario.goal_x[1]: 0.31 outside [0, 0.25]``.
+    """
+    out = str(error)
+    for pattern, repl in _FIELD_MAP:
+        out = pattern.sub(repl, out)
+    return out
+
+
+# --- scene ----------------------------------------------------------------------------------
+def scene_msg(scene: Scene, *, episode: int, dt: float, ns: int = 0,
+              frame_id: str = BASE_FRAME) -> sa_msg.Scene:
+    """Base-frame :class:`Scene` -> ``sa_qd_msgs/Scene`` (dt [s] = control period)."""
+    m = sa_msg.Scene()
+    m.header.stamp = ns_to_time(ns)
+    m.header.frame_id = frame_id
+    m.episode = int(episode)
+    m.dt = float(dt)
+    goals = []
+    for g in scene.goals:
+        gm = sa_msg.Goal()
+        gm.position = Point(x=float(g.position[0]), y=float(g.position[1]), z=float(g.position[2]))
+        poses = []
+        for t, q in zip(g.targets, g.target_quats, strict=True):
+            poses.append(Pose(
+                position=Point(x=float(t[0]), y=float(t[1]), z=float(t[2])),
+                orientation=Quaternion(x=float(q[0]), y=float(q[1]), z=float(q[2]), w=float(q[3])),
+            ))
+        gm.target_poses = poses
+        goals.append(gm)
+    m.goals = goals
+    m.has_obstacle = scene.obstacle_center is not None
+    if m.has_obstacle:
+        c = scene.obstacle_center
+        m.obstacle_center = Point(x=float(c[0]), y=float(c[1]), z=float(c[2]))
+        m.obstacle_radius = float(scene.obstacle_radius)
+    return m
+
+
+def scene_from_msg(m: sa_msg.Scene) -> Scene:
+    """``sa_qd_msgs/Scene`` -> :class:`Scene` (float64, exact).
+
+    Raises:
+        ValueError: an invalid scene (no goals, a goal without targets, bad quaternions).
+    """
+    goals = []
+    for i, gm in enumerate(m.goals):
+        if len(gm.target_poses) == 0:
+            raise ValueError(f"Scene.goals[{i}].target_poses: expected at least 1 pose, got 0")
+        targets = [[p.position.x, p.position.y, p.position.z] for p in gm.target_poses]
+        quats = [[p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w]
+                 for p in gm.target_poses]
+        goals.append(Goal(position=[gm.position.x, gm.position.y, gm.position.z],
+                          targets=targets, target_quats=quats))
+    if m.has_obstacle:
+        c = m.obstacle_center
+        return Scene(goals=tuple(goals), obstacle_center=[c.x, c.y, c.z],
+                     obstacle_radius=float(m.obstacle_radius))
+    return Scene(goals=tuple(goals))
+
+
+# --- results --------------------------------------------------------------------------------
+def measures_msg(result: Mapping[str, Any]) -> sa_msg.Measures:
+    """``Measures`` from a result dict's ``measures`` / ``raw_measures`` / ``clipped``."""
+    m = sa_msg.Measures()
+    names = list(result.get("measures", {}))
+    raw = result.get("raw_measures", {})
+    clipped = set(result.get("clipped", []))
+    m.names = names
+    m.values = [float(result["measures"][n]) for n in names]
+    m.raw_values = [float(raw.get(n, result["measures"][n])) for n in names]
+    m.clipped = [n in clipped for n in names]
+    return m
+
+
+def result_msg(result: Mapping[str, Any] | None, *, ok: bool, error: str = "", run_id: str = "",
+               evaluation_id: int = 0, bag_path: str = "", worker_id: str = "",
+               target: Any = None) -> Any:
+    """Fill an ``EvaluationResult`` (or ``target``: an ``EvaluateScenario.Response``, which has
+    the same fields) from a result dict (keys :data:`RESULT_KEYS`; None when it failed)."""
+    m = sa_msg.EvaluationResult() if target is None else target
+    m.ok = bool(ok)
+    m.error = str(error)
+    m.run_id = str(run_id)
+    m.evaluation_id = int(evaluation_id)
+    m.bag_path = str(bag_path)
+    m.worker_id = str(worker_id)
+    if result is not None:
+        m.assessment = float(result["assessment"])
+        m.measures = measures_msg(result)
+        m.reached = bool(result["reached"])
+        m.collided = bool(result["collided"])
+        m.ticks = int(result["ticks"])
+        m.outcome = str(result.get("outcome", ""))
+        m.final_belief = [float(v) for v in result["final_belief"]]
+        m.wall_time = float(result.get("wall_time", 0.0))
+        m.policy = str(result.get("policy", ""))
+        m.sim = str(result.get("sim", ""))
+        m.rate_hz = float(result.get("rate_hz", 0.0))
+    return m
+
+
+def result_dict_from_msg(m: Any) -> dict[str, Any]:
+    """``EvaluationResult`` / ``EvaluateScenario.Response`` -> the result dict
+    (:data:`RESULT_KEYS`, then ``bag_path`` and ``worker_id``)."""
+    names = list(m.measures.names)
+    values = [float(v) for v in m.measures.values]
+    raw = [float(v) for v in m.measures.raw_values] or values
+    out: dict[str, Any] = {
+        "assessment": float(m.assessment),
+        "reached": bool(m.reached),
+        "collided": bool(m.collided),
+        "ticks": int(m.ticks),
+        "outcome": str(m.outcome),
+        "measures": dict(zip(names, values, strict=True)),
+        "clipped": [n for n, c in zip(names, m.measures.clipped, strict=True) if c],
+        "raw_measures": dict(zip(names, raw, strict=True)),
+        "final_belief": [float(v) for v in m.final_belief],
+        "rate_hz": float(m.rate_hz),
+        "sim": str(m.sim),
+        "policy": str(m.policy),
+        "wall_time": float(m.wall_time),
+        "bag_path": str(m.bag_path),
+        "worker_id": str(m.worker_id),
+    }
+    return out

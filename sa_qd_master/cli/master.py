@@ -1,0 +1,100 @@
+"""``sa-qd master``: run (or resume) a quality-diversity search over the workers."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+from pathlib import Path
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--config", metavar="FILE", help="run configuration (TOML); flags below override it")
+    p.add_argument("--algorithm", help="map-elites | cma-es | random | cma-me | cma-mae")
+    p.add_argument("--space", help="distance-rationality | distance-variation | obstacle")
+    p.add_argument("--goals", type=int, help="number of goals (2 or 3; 1 for obstacle)")
+    p.add_argument("--evaluations", type=int, help="evaluation budget")
+    p.add_argument("--seed", type=int, help="run seed")
+    p.add_argument("--policy", help="ho | ho-nolinear | blend-timid | blend-aggressive")
+    p.add_argument("--rate", dest="rate_hz", type=float, help="control rate [Hz] (default: the worker's)")
+    p.add_argument("--sim", help="kinematic | dynamic")
+    p.add_argument("--set", action="append", metavar="KEY=VALUE", default=None,
+                   help="override any config key, e.g. --set map_elites.n_init=50 (repeatable)")
+    p.add_argument("--out", metavar="DIR", help="run directory (default runs/<algorithm>-<space>-...)")
+    p.add_argument("--resume", metavar="DIR", help="continue the run in DIR from its checkpoint")
+    p.add_argument("--transport", choices=("ros", "local"), default="ros",
+                   help="ros (default): ROS 2 workers on this domain; local: in-process pool, no ROS")
+    p.add_argument("--procs", type=int, default=None, help="local transport: processes (default: cores)")
+    p.add_argument("--wait-workers", type=int, default=1, metavar="N",
+                   help="ros transport: wait for N workers before starting (default 1)")
+    p.add_argument("--wait-timeout", type=float, default=60.0, metavar="S",
+                   help="ros transport: how long to wait for them [s]")
+    p.add_argument("--no-plots", action="store_true", help="skip heatmap.png / qd_score.png")
+    p.add_argument("--quiet", action="store_true", help="no progress line or summary")
+
+
+def _default_out(cfg) -> Path:
+    stamp = time.strftime("%Y%m%d-%H%M%S")
+    return Path("runs") / f"{cfg.algorithm}-{cfg.space}-{cfg.goals}g-s{cfg.seed}-{stamp}"
+
+
+def run(args: argparse.Namespace) -> int:
+    from sa_qd_master.runs.config import ConfigError, from_args, load_config
+
+    values = {k: getattr(args, k) for k in ("config", "algorithm", "space", "goals", "evaluations",
+                                             "seed", "policy", "rate_hz", "sim", "set")}
+    try:
+        if args.resume:
+            run_dir = Path(args.resume)
+            if not (run_dir / "config.toml").is_file():
+                raise ConfigError(f"--resume {run_dir}: not a run directory (no config.toml)")
+            stored = load_config(run_dir / "config.toml")
+            cfg = from_args(values, base=stored) if any(v is not None for v in values.values()) else stored
+        else:
+            cfg = from_args(values)
+            run_dir = Path(args.out) if args.out else _default_out(cfg)
+            if (run_dir / "config.toml").exists() or (run_dir / "evaluations.jsonl").exists():
+                raise ConfigError(f"--out {run_dir}: already holds a run (use --resume {run_dir} to continue)")
+        if args.procs is not None and args.procs < 0:
+            raise ConfigError(f"--procs: expected >= 0, got {args.procs}")
+    except (ConfigError, ValueError, OSError) as exc:
+        print(f"sa-qd master: {exc}", file=sys.stderr)
+        return 2
+
+    from sa_qd_master.runs.search_loop import run_search
+
+    if args.transport == "local":
+        from sa_qd_master.runs.local_evaluator import InProcessEvaluator
+        from sa_qd_worker.sim.episode import evaluate_scenario
+
+        evaluator = InProcessEvaluator(evaluate_scenario, n_procs=args.procs if args.procs is not None
+                                       else (os.cpu_count() or 1))
+    else:
+        from sa_qd_master.ros.dispatcher import RosDispatcher
+
+        d = cfg.dispatch
+        evaluator = RosDispatcher(in_flight_per_worker=d.in_flight_per_worker,
+                                  request_timeout_s=d.request_timeout_s)
+        n = evaluator.wait_for_workers(args.wait_workers, args.wait_timeout)
+        if n < args.wait_workers:
+            evaluator.close()
+            print(f"sa-qd master: {n} of {args.wait_workers} worker(s) found within {args.wait_timeout:g} s "
+                  f"on ROS_DOMAIN_ID={os.environ.get('ROS_DOMAIN_ID', '0')} (start some with scripts/worker.sh)",
+                  file=sys.stderr)
+            return 1
+    try:
+        summary = run_search(None if args.resume and cfg is None else cfg, evaluator, run_dir,
+                             resume=bool(args.resume), progress=not args.quiet, plots=not args.no_plots)
+    except KeyboardInterrupt:
+        print(f"sa-qd master: interrupted; continue with: sa-qd master --resume {run_dir}", file=sys.stderr)
+        return 130
+    except (ValueError, FileExistsError, FileNotFoundError, RuntimeError) as exc:
+        print(f"sa-qd master: {exc}", file=sys.stderr)
+        return 1
+    finally:
+        close = getattr(evaluator, "close", None)
+        if close is not None:
+            close()
+    print(f"results: {summary.run_dir}  (evaluations.jsonl, archive.csv, elites.csv, heatmap.png, qd_score.png)")
+    return 0

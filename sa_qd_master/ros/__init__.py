@@ -1,0 +1,1 @@
+"""ROS shell of the master: the dispatcher that sends scenarios to the workers."""

@@ -1,0 +1,521 @@
+"""Run configuration: a validated dataclass, TOML load/save, CLI overrides.
+
+Layout (TOML): top-level run keys, then one table per concern::
+
+    algorithm = "map-elites"       # map-elites | cma-es | random | cma-me | cma-mae
+    space = "distance-variation"   # distance-rationality | distance-variation | obstacle
+    goals = 2                      # 2 or 3 (distance-*), 1 (obstacle); omit for default
+    evaluations = 10000
+    seed = 0
+    policy = "ho"
+    sim = "kinematic"
+    # rate_hz omitted = the worker's default
+    checkpoint_every = 100         # evaluations between checkpoints
+
+    [map_elites]  n_init, sigma_goals [m], sigma_disturbances [m]
+    [cma_es]      popsize, sigma0 [m], stds_goals, stds_disturbances, restarts, max_resamples
+    [emitters]    n_emitters, batch_size, sigma0 [m], ranker, learning_rate, threshold_min
+    [obstacle]    goal_y [m], obstacle_y [m], radius [m]
+    [dispatch]    in_flight_per_worker, request_timeout_s [s], max_retries
+    [measures.<name>]  range = [low, high], bins = n     (overrides of the space's axes)
+
+Defaults are the paper's settings. Any problem raises :class:`ConfigError` whose message
+starts with the offending key, e.g. ``map_elites.n_init: expected int >= 1, got 0``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import math
+import tomllib
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from sa_qd_assist.policies.registry import POLICY_NAMES
+from sa_qd_master.search import registry, spaces
+from sa_qd_master.search.base import SearchBase
+
+__all__ = [
+    "ALGORITHMS",
+    "POLICIES",
+    "RANKERS",
+    "SIMS",
+    "CMAESSettings",
+    "ConfigError",
+    "DispatchSettings",
+    "EmitterSettings",
+    "MapElitesSettings",
+    "MeasureOverride",
+    "ObstacleSettings",
+    "RunConfig",
+    "from_args",
+    "load_config",
+]
+
+ALGORITHMS = registry.ALGORITHM_NAMES
+POLICIES = POLICY_NAMES
+SIMS = ("kinematic", "dynamic")
+RANKERS = ("imp", "2imp", "obj", "2obj", "rd", "2rd")
+RESTARTS = ("bipop", "ipop")
+
+
+class ConfigError(ValueError):
+    """Invalid configuration; the message names the key and the bad value."""
+
+
+# --- typed field helpers --------------------------------------------------------------
+
+def _f(default: Any, kind: str, doc: str = "") -> Any:
+    """Dataclass field with a parse ``kind``: int, float, str, bool (suffix ? = optional)."""
+    return field(default=default, metadata={"kind": kind, "doc": doc})
+
+
+def _coerce(key: str, value: Any, kind: str) -> Any:
+    optional = kind.endswith("?")
+    base = kind.rstrip("?")
+    if value is None:
+        if optional:
+            return None
+        raise ConfigError(f"{key}: expected {base}, got None")
+    if base == "int":
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ConfigError(f"{key}: expected int, got {value!r}")
+        return int(value)
+    if base == "float":
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ConfigError(f"{key}: expected float, got {value!r}")
+        return float(value)
+    if base == "str":
+        if not isinstance(value, str):
+            raise ConfigError(f"{key}: expected str, got {value!r}")
+        return value
+    if base == "bool":
+        if not isinstance(value, bool):
+            raise ConfigError(f"{key}: expected bool, got {value!r}")
+        return value
+    raise AssertionError(kind)  # pragma: no cover
+
+
+def _require(ok: bool, key: str, expected: str, value: Any) -> None:
+    if not ok:
+        raise ConfigError(f"{key}: expected {expected}, got {value!r}")
+
+
+class _Section:
+    """Mixin: build a settings dataclass from a TOML table with strict keys."""
+
+    _section: str = ""
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> Any:
+        if not isinstance(data, Mapping):
+            raise ConfigError(f"{cls._section}: expected a table, got {data!r}")
+        fields = {f.name: f for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
+        kwargs = {}
+        for key, value in data.items():
+            if key not in fields:
+                raise ConfigError(
+                    f"{cls._section}.{key}: unknown key (known: {', '.join(fields)})"
+                )
+            kwargs[key] = _coerce(f"{cls._section}.{key}", value, fields[key].metadata["kind"])
+        return cls(**kwargs)
+
+    def to_dict(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)  # type: ignore[call-overload]
+
+
+@dataclass(frozen=True)
+class MapElitesSettings(_Section):
+    """MAP-Elites (paper: 100 uniform initial scenarios, sigma_phi 0.01, sigma_theta 0.005)."""
+
+    _section = "map_elites"
+    n_init: int = _f(100, "int", "uniform scenarios before mutation starts")
+    sigma_goals: float = _f(0.01, "float", "mutation std of environment coordinates [m]")
+    sigma_disturbances: float = _f(0.005, "float", "mutation std of disturbances [m]")
+
+    def __post_init__(self) -> None:
+        _require(self.n_init >= 1, "map_elites.n_init", "int >= 1", self.n_init)
+        _require(self.sigma_goals > 0, "map_elites.sigma_goals", "float > 0", self.sigma_goals)
+        _require(self.sigma_disturbances > 0, "map_elites.sigma_disturbances", "float > 0",
+                 self.sigma_disturbances)
+
+
+@dataclass(frozen=True)
+class CMAESSettings(_Section):
+    """CMA-ES with restarts (paper: lambda 12, sigma 0.05, diag 1.0 goals / 0.5 disturbances).
+
+    ``stds_*`` are pycma ``CMA_stds`` multipliers of ``sigma0``; parameters are in metres.
+    """
+
+    _section = "cma_es"
+    popsize: int = _f(12, "int", "initial population size lambda")
+    sigma0: float = _f(0.05, "float", "initial step size [m]")
+    stds_goals: float = _f(1.0, "float", "CMA_stds of environment coordinates")
+    stds_disturbances: float = _f(0.5, "float", "CMA_stds of disturbances")
+    restarts: str = _f("bipop", "str", "bipop | ipop")
+    max_resamples: int = _f(1000, "int", "rejection-sampling attempts per solution")
+
+    def __post_init__(self) -> None:
+        _require(self.popsize >= 2, "cma_es.popsize", "int >= 2", self.popsize)
+        _require(self.sigma0 > 0, "cma_es.sigma0", "float > 0", self.sigma0)
+        _require(self.stds_goals > 0, "cma_es.stds_goals", "float > 0", self.stds_goals)
+        _require(self.stds_disturbances > 0, "cma_es.stds_disturbances", "float > 0",
+                 self.stds_disturbances)
+        _require(self.restarts in RESTARTS, "cma_es.restarts", f"one of {list(RESTARTS)}",
+                 self.restarts)
+        _require(self.max_resamples >= 1, "cma_es.max_resamples", "int >= 1", self.max_resamples)
+
+
+@dataclass(frozen=True)
+class EmitterSettings(_Section):
+    """pyribs EvolutionStrategyEmitter settings for CMA-ME / CMA-MAE.
+
+    ``ranker`` None means the algorithm's standard ranker: "2imp" for CMA-ME, "imp" for
+    CMA-MAE. ``learning_rate`` / ``threshold_min`` only apply to CMA-MAE.
+    """
+
+    _section = "emitters"
+    n_emitters: int = _f(5, "int", "number of emitters")
+    batch_size: int = _f(12, "int", "solutions per emitter per batch")
+    sigma0: float = _f(0.02, "float", "initial step size [m]")
+    ranker: str | None = _f(None, "str?", "pyribs ranker name")
+    learning_rate: float = _f(0.01, "float", "CMA-MAE archive learning rate")
+    threshold_min: float = _f(0.0, "float", "CMA-MAE initial cell threshold [s]")
+
+    def __post_init__(self) -> None:
+        _require(self.n_emitters >= 1, "emitters.n_emitters", "int >= 1", self.n_emitters)
+        _require(self.batch_size >= 2, "emitters.batch_size", "int >= 2", self.batch_size)
+        _require(self.sigma0 > 0, "emitters.sigma0", "float > 0", self.sigma0)
+        _require(self.ranker is None or self.ranker in RANKERS, "emitters.ranker",
+                 f"one of {list(RANKERS)} or omitted", self.ranker)
+        _require(0 < self.learning_rate <= 1, "emitters.learning_rate", "float in (0, 1]",
+                 self.learning_rate)
+        _require(math.isfinite(self.threshold_min), "emitters.threshold_min", "finite float",
+                 self.threshold_min)
+
+
+@dataclass(frozen=True)
+class ObstacleSettings(_Section):
+    """Fixed geometry of the obstacle space [m]."""
+
+    _section = "obstacle"
+    goal_y: float = _f(0.15, "float", "goal depth [m]")
+    obstacle_y: float = _f(0.05, "float", "obstacle centre depth [m]")
+    radius: float = _f(0.03, "float", "obstacle radius [m]")
+
+    def __post_init__(self) -> None:
+        try:
+            spaces.ObstacleEncoding(goal_y=self.goal_y, obstacle_y=self.obstacle_y,
+                                    obstacle_radius=self.radius)
+        except ValueError as exc:
+            msg = str(exc).replace("obstacle_radius:", "radius:")
+            raise ConfigError(f"obstacle.{msg}") from None
+
+
+@dataclass(frozen=True)
+class DispatchSettings(_Section):
+    """How evaluations are dispatched to workers."""
+
+    _section = "dispatch"
+    in_flight_per_worker: int = _f(2, "int", "requests queued per worker")
+    request_timeout_s: float = _f(60.0, "float", "seconds before a request counts as lost")
+    max_retries: int = _f(3, "int", "re-dispatches of a failed evaluation before aborting")
+
+    def __post_init__(self) -> None:
+        _require(self.in_flight_per_worker >= 1, "dispatch.in_flight_per_worker", "int >= 1",
+                 self.in_flight_per_worker)
+        _require(self.request_timeout_s > 0, "dispatch.request_timeout_s", "float > 0",
+                 self.request_timeout_s)
+        _require(self.max_retries >= 0, "dispatch.max_retries", "int >= 0", self.max_retries)
+
+
+@dataclass(frozen=True)
+class MeasureOverride:
+    """Override of one archive axis: ``range`` (low, high) and/or ``bins``."""
+
+    range: tuple[float, float] | None = None
+    bins: int | None = None
+
+    @classmethod
+    def from_dict(cls, name: str, data: Any) -> MeasureOverride:
+        key = f"measures.{name}"
+        if not isinstance(data, Mapping):
+            raise ConfigError(f"{key}: expected a table with range and/or bins, got {data!r}")
+        for k in data:
+            if k not in ("range", "bins"):
+                raise ConfigError(f"{key}.{k}: unknown key (known: range, bins)")
+        rng = data.get("range")
+        if rng is not None:
+            if (not isinstance(rng, (list, tuple)) or len(rng) != 2
+                    or any(isinstance(v, bool) or not isinstance(v, (int, float)) for v in rng)):
+                raise ConfigError(f"{key}.range: expected [low, high], got {rng!r}")
+            rng = (float(rng[0]), float(rng[1]))
+        bins = data.get("bins")
+        if bins is not None:
+            bins = _coerce(f"{key}.bins", bins, "int")
+        return cls(range=rng, bins=bins)
+
+    def to_dict(self) -> dict[str, Any]:
+        out: dict[str, Any] = {}
+        if self.range is not None:
+            out["range"] = list(self.range)
+        if self.bins is not None:
+            out["bins"] = self.bins
+        return out
+
+
+_SECTIONS: dict[str, type[_Section]] = {
+    "map_elites": MapElitesSettings,
+    "cma_es": CMAESSettings,
+    "emitters": EmitterSettings,
+    "obstacle": ObstacleSettings,
+    "dispatch": DispatchSettings,
+}
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    """Everything a search run needs; validated on construction (raises ConfigError).
+
+    ``goals`` None resolves to the space's default (2, or 1 for ``obstacle``).
+    ``rate_hz`` None means the worker's default control rate.
+    """
+
+    algorithm: str = _f("map-elites", "str")
+    space: str = _f("distance-variation", "str")
+    goals: int | None = _f(None, "int?")
+    evaluations: int = _f(10_000, "int")
+    seed: int = _f(0, "int")
+    policy: str = _f("ho", "str")
+    rate_hz: float | None = _f(None, "float?")
+    sim: str = _f("kinematic", "str")
+    checkpoint_every: int = _f(100, "int")
+    map_elites: MapElitesSettings = field(default_factory=MapElitesSettings)
+    cma_es: CMAESSettings = field(default_factory=CMAESSettings)
+    emitters: EmitterSettings = field(default_factory=EmitterSettings)
+    obstacle: ObstacleSettings = field(default_factory=ObstacleSettings)
+    dispatch: DispatchSettings = field(default_factory=DispatchSettings)
+    measures: Mapping[str, MeasureOverride] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        _require(self.algorithm in ALGORITHMS, "algorithm", f"one of {list(ALGORITHMS)}",
+                 self.algorithm)
+        _require(self.space in spaces.SPACE_NAMES, "space",
+                 f"one of {list(spaces.SPACE_NAMES)}", self.space)
+        allowed = spaces.allowed_goals(self.space)
+        if self.goals is None:
+            object.__setattr__(self, "goals", allowed[0])
+        _require(isinstance(self.goals, int) and not isinstance(self.goals, bool)
+                 and self.goals in allowed,
+                 "goals", f"one of {list(allowed)} for space {self.space!r}", self.goals)
+        _require(isinstance(self.evaluations, int) and self.evaluations >= 1, "evaluations",
+                 "int >= 1", self.evaluations)
+        _require(isinstance(self.seed, int) and self.seed >= 0, "seed", "int >= 0", self.seed)
+        _require(self.policy in POLICIES, "policy", f"one of {list(POLICIES)}", self.policy)
+        _require(self.rate_hz is None or (isinstance(self.rate_hz, (int, float))
+                                          and self.rate_hz > 0),
+                 "rate_hz", "float > 0 or omitted", self.rate_hz)
+        _require(self.sim in SIMS, "sim", f"one of {list(SIMS)}", self.sim)
+        _require(isinstance(self.checkpoint_every, int) and self.checkpoint_every >= 1,
+                 "checkpoint_every", "int >= 1", self.checkpoint_every)
+        object.__setattr__(self, "measures", dict(self.measures))
+        try:
+            self.make_space()
+        except ValueError as exc:
+            msg = str(exc)
+            if not msg.startswith(("measures.", "goals")):
+                # MeasureSpec messages start with the measure name.
+                name = msg.split(":", 1)[0]
+                rest = msg.split(":", 1)[1] if ":" in msg else msg
+                field_ = "range" if "range" in rest else "bins"
+                msg = f"measures.{name}.{field_}:{rest}"
+            raise ConfigError(msg) from None
+
+    # --- derived objects -----------------------------------------------------------
+
+    def make_space(self) -> spaces.BehaviourSpace:
+        """The behaviour space of this run (measures overrides and obstacle geometry applied)."""
+        return spaces.make_space(
+            self.space,
+            goals=self.goals,
+            ranges={k: v.range for k, v in self.measures.items() if v.range is not None},
+            bins={k: v.bins for k, v in self.measures.items() if v.bins is not None},
+            goal_y=self.obstacle.goal_y,
+            obstacle_y=self.obstacle.obstacle_y,
+            obstacle_radius=self.obstacle.radius,
+        )
+
+    def make_search(self, space: spaces.BehaviourSpace | None = None) -> SearchBase:
+        """The search of this run's algorithm over ``space`` (default: :meth:`make_space`),
+        built from the algorithm's row of :data:`sa_qd_master.search.registry.ALGORITHMS`."""
+        row = registry.ALGORITHMS[self.algorithm]
+        options = getattr(self, row.section).to_dict() if row.section else None
+        return registry.make_search(self.algorithm, self.make_space() if space is None else space,
+                                    budget=self.evaluations, seed=self.seed, options=options)
+
+    # --- dict / TOML ---------------------------------------------------------------
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> RunConfig:
+        """Build from a nested dict (as parsed from TOML); unknown keys raise ConfigError."""
+        top = {f.name: f for f in dataclasses.fields(cls)}
+        kwargs: dict[str, Any] = {}
+        for key, value in data.items():
+            if key in _SECTIONS:
+                kwargs[key] = _SECTIONS[key].from_dict(value)
+            elif key == "measures":
+                if not isinstance(value, Mapping):
+                    raise ConfigError(f"measures: expected a table of measure tables, got {value!r}")
+                kwargs[key] = {n: MeasureOverride.from_dict(n, v) for n, v in value.items()}
+            elif key in top:
+                kwargs[key] = _coerce(key, value, top[key].metadata["kind"])
+            else:
+                raise ConfigError(f"{key}: unknown key (known: {', '.join(top)})")
+        return cls(**kwargs)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Nested plain dict (None values kept)."""
+        out: dict[str, Any] = {}
+        for f in dataclasses.fields(self):
+            value = getattr(self, f.name)
+            if f.name in _SECTIONS:
+                out[f.name] = value.to_dict()
+            elif f.name == "measures":
+                out[f.name] = {k: v.to_dict() for k, v in value.items()}
+            else:
+                out[f.name] = value
+        return out
+
+    def to_toml(self) -> str:
+        """TOML text that :func:`load_config` reads back to an equal config."""
+        d = self.to_dict()
+        lines = []
+        for key, value in d.items():
+            if key in _SECTIONS or key == "measures":
+                continue
+            if value is None:
+                lines.append(f"# {key} omitted (default)")
+            else:
+                lines.append(f"{key} = {_toml_value(value)}")
+        for section in _SECTIONS:
+            lines.append("")
+            lines.append(f"[{section}]")
+            for key, value in d[section].items():
+                if value is None:
+                    lines.append(f"# {key} omitted (default)")
+                else:
+                    lines.append(f"{key} = {_toml_value(value)}")
+        for name, override in d["measures"].items():
+            lines.append("")
+            lines.append(f"[measures.{name}]")
+            for key, value in override.items():
+                lines.append(f"{key} = {_toml_value(value)}")
+        return "\n".join(lines) + "\n"
+
+    def with_overrides(self, overrides: Mapping[str, Any]) -> RunConfig:
+        """Copy with ``{"key" | "section.key" | "measures.name.range": value}`` applied.
+
+        Changing ``space`` without ``goals`` resets goals to the new space's default.
+
+        Raises:
+            ConfigError: Unknown key or invalid value.
+        """
+        d = self.to_dict()
+        if "space" in overrides and "goals" not in overrides:
+            d["goals"] = None
+        for key, value in overrides.items():
+            parts = key.split(".")
+            if len(parts) == 1 and key in d and key not in _SECTIONS and key != "measures":
+                d[key] = value
+            elif len(parts) == 2 and parts[0] in _SECTIONS:
+                if parts[1] not in d[parts[0]]:
+                    raise ConfigError(
+                        f"{key}: unknown key (known: {', '.join(d[parts[0]])})"
+                    )
+                d[parts[0]][parts[1]] = value
+            elif len(parts) == 3 and parts[0] == "measures":
+                d["measures"].setdefault(parts[1], {})[parts[2]] = value
+            else:
+                raise ConfigError(f"{key}: unknown key")
+        return RunConfig.from_dict(d)
+
+
+def _toml_value(value: Any) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, int):
+        return str(value)
+    if isinstance(value, float):
+        if math.isnan(value):
+            return "nan"
+        if math.isinf(value):
+            return "inf" if value > 0 else "-inf"
+        return repr(value)
+    if isinstance(value, str):
+        return json.dumps(value)  # JSON string escapes are valid TOML basic strings
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    raise TypeError(f"cannot write {value!r} as TOML")
+
+
+def load_config(path: str | Path) -> RunConfig:
+    """Read a TOML run configuration.
+
+    Raises:
+        ConfigError: Unparseable TOML, unknown key or invalid value.
+        FileNotFoundError: ``path`` does not exist.
+    """
+    with open(path, "rb") as fh:
+        try:
+            data = tomllib.load(fh)
+        except tomllib.TOMLDecodeError as exc:
+            raise ConfigError(f"{path}: invalid TOML: {exc}") from None
+    return RunConfig.from_dict(data)
+
+
+def _parse_set_value(text: str) -> Any:
+    try:
+        return tomllib.loads(f"v = {text}")["v"]
+    except tomllib.TOMLDecodeError:
+        return text  # bare string
+
+
+def from_args(
+    args: argparse.Namespace | Mapping[str, Any] | None = None,
+    *,
+    base: RunConfig | None = None,
+) -> RunConfig:
+    """Config from CLI arguments.
+
+    Reads ``config`` (a TOML path) if present, then applies every recognised top-level
+    key whose value is not None (``algorithm``, ``space``, ``goals``, ``evaluations``,
+    ``seed``, ``policy``, ``rate_hz``, ``sim``, ``checkpoint_every``), dotted keys
+    (``"dispatch.max_retries"``), and ``set``: a list of ``"key=value"`` strings whose
+    values are parsed as TOML (``--set map_elites.n_init=50``). Other attributes of
+    ``args`` (run dir, resume flag, ...) are ignored.
+
+    Raises:
+        ConfigError: Invalid value, unknown ``--set`` key, malformed ``--set`` item.
+    """
+    values = dict(vars(args)) if isinstance(args, argparse.Namespace) else dict(args or {})
+    config = base if base is not None else RunConfig()
+    path = values.pop("config", None)
+    if path is not None:
+        config = load_config(path)
+    top = {f.name for f in dataclasses.fields(RunConfig)} - set(_SECTIONS) - {"measures"}
+    overrides: dict[str, Any] = {}
+    for key, value in values.items():
+        if value is None:
+            continue
+        if key in top or ("." in key and key.split(".")[0] in (*_SECTIONS, "measures")):
+            overrides[key] = value
+    for item in values.get("set") or ():
+        if "=" not in item:
+            raise ConfigError(f"--set {item!r}: expected key=value")
+        key, text = item.split("=", 1)
+        overrides[key.strip()] = _parse_set_value(text.strip())
+    return config.with_overrides(overrides) if overrides else config

@@ -1,0 +1,1 @@
+"""Worker-side commands: evaluate, worker, live, replay, bench."""

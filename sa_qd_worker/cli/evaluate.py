@@ -1,0 +1,84 @@
+"""``sa-qd evaluate SCENARIO.json``: one evaluation, one JSON object on stdout."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from sa_qd_assist.policies.registry import POLICY_NAMES
+
+POLICIES = POLICY_NAMES
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("scenario", help="scenario JSON file (see README: goals, human_goal, disturbances, obstacle)")
+    p.add_argument("--policy", choices=POLICIES, default="ho", help="assistance policy (default ho)")
+    p.add_argument("--sim", choices=("kinematic", "dynamic"), default="kinematic",
+                   help="kinematic (default, joint velocities integrated) or dynamic (full physics)")
+    p.add_argument("--rate", type=float, default=None, metavar="HZ", help="control rate [Hz]")
+    p.add_argument("--trace", metavar="OUT.json", help="write the per-tick trace here")
+    p.add_argument("--plot", metavar="OUT.png", help="draw the scenario figure here")
+    p.add_argument("--transport", choices=("inprocess", "ros"), default="inprocess",
+                   help="inprocess (default) or ros: through a running worker (sa-qd worker)")
+    p.add_argument("--timeout", type=float, default=120.0, help="ROS transport timeout [s]")
+
+
+def _write_atomic(path: str, text: str) -> None:
+    out = Path(path)
+    fd, tmp = tempfile.mkstemp(dir=out.parent if str(out.parent) else ".", suffix=".tmp")
+    with os.fdopen(fd, "w") as f:
+        f.write(text)
+    os.replace(tmp, out)
+
+
+def run(args: argparse.Namespace) -> int:
+    from sa_qd_assist.core.scenario import ScenarioError, load_scenario
+    from sa_qd_worker.sim.episode import DEFAULT_RATE_HZ, run_episode
+
+    try:
+        scenario = load_scenario(args.scenario)
+        rate = DEFAULT_RATE_HZ if args.rate is None else args.rate
+        if not 1.0 <= rate <= 1000.0:
+            raise ValueError(f"--rate: expected a rate in [1, 1000] Hz, got {rate}")
+        for opt in ("trace", "plot"):
+            target = getattr(args, opt)
+            if target and not Path(target).resolve().parent.is_dir():
+                raise ValueError(f"--{opt}: directory of {target} does not exist")
+    except (ScenarioError, ValueError) as exc:
+        print(f"sa-qd evaluate: {exc}", file=sys.stderr)
+        return 2
+    want_trace = bool(args.trace or args.plot)
+    t0 = time.perf_counter()
+    if args.transport == "ros":
+        if want_trace:
+            print("sa-qd evaluate: --trace/--plot need --transport inprocess (the bag holds the "
+                  "ROS run; use sa-qd replay BAG --plot)", file=sys.stderr)
+            return 2
+        from sa_qd_worker.ros.ros_client import evaluate_over_ros
+
+        try:
+            out = evaluate_over_ros(scenario, policy=args.policy,
+                                    options={"rate_hz": rate, "sim": args.sim},
+                                    timeout_s=args.timeout)
+        except (RuntimeError, TimeoutError) as exc:
+            print(f"sa-qd evaluate: {exc}", file=sys.stderr)
+            return 1
+    else:
+        res = run_episode(scenario, args.policy, sim=args.sim, rate_hz=rate, trace=want_trace)
+        out = res.to_dict()
+        out["policy"] = args.policy
+        out["wall_time"] = time.perf_counter() - t0
+        if args.trace:
+            _write_atomic(args.trace, json.dumps({"scenario": scenario.to_dict(), "result": out,
+                                                  "trace": res.trace}))
+        if args.plot:
+            from sa_qd_worker.sim.scenario_plot import plot_episode
+
+            plot_episode(scenario, res.trace, out, args.plot)
+    print(json.dumps(out))
+    return 0

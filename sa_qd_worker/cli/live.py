@@ -1,0 +1,147 @@
+"""``sa-qd live SCENARIO.json``: one episode with a real user at wall-clock pace.
+
+The simulated human is replaced by a joystick: a joy teleop node maps ``sensor_msgs/Joy``
+from ``--joy-topic`` (default ``/joy``) to the human Twist, or any node publishes that Twist
+on ``--twist-topic``. The arm node runs at ``--rate`` Hz of wall-clock time and the
+assistance node pairs each pose with the latest human Twist (sample-and-hold). Before
+tick 0 it waits for the assistance node only (no acknowledgement is asked of a
+joystick). The result is printed as JSON and written, with every topic, into a bag
+as for a search evaluation.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+from sa_qd_assist.policies.registry import POLICY_NAMES
+
+DEFAULT_NS = "/sa_qd/live"
+CONFIG = Path(__file__).resolve().parents[1] / "config" / "joy_teleop.yaml"
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("scenario", help="scenario JSON file")
+    src = p.add_mutually_exclusive_group()
+    src.add_argument("--joy-topic", default=None, help="sensor_msgs/Joy input (default /joy)")
+    src.add_argument("--twist-topic", default=None, help="take the human's geometry_msgs/Twist from this topic")
+    p.add_argument("--joy-config", default=str(CONFIG), help="joy teleop parameter YAML (default: the shipped one)")
+    p.add_argument("--policy", choices=POLICY_NAMES, default="ho", help="assistance policy (default ho)")
+    p.add_argument("--rate", type=float, default=None, metavar="HZ", help="control rate [Hz] (default 40)")
+    p.add_argument("--sim", choices=("kinematic", "dynamic"), default="kinematic", help="simulation mode")
+    p.add_argument("--namespace", default=DEFAULT_NS, help=f"namespace of the nodes (default {DEFAULT_NS})")
+    p.add_argument("--bag-dir", default=os.environ.get("SA_QD_BAG_DIR", "bags"), help="bag directory")
+    p.add_argument("--no-bag", action="store_true", help="do not write a bag")
+    p.add_argument("--ready-timeout", type=float, default=10.0, help="wait for the nodes [s]")
+    p.add_argument("--ros-args", dest="ros_args", nargs=argparse.REMAINDER, default=[],
+                   help="ROS arguments for every node")
+
+
+def run(args: argparse.Namespace) -> int:
+    from sa_qd_assist.core.scenario import ScenarioError, load_scenario
+    from sa_qd_worker.sim.episode import DEFAULT_RATE_HZ
+
+    try:
+        scenario = load_scenario(args.scenario)
+        rate = DEFAULT_RATE_HZ if args.rate is None else float(args.rate)
+        if not 1.0 <= rate <= 1000.0:
+            raise ValueError(f"--rate: expected a rate in [1, 1000] Hz, got {rate}")
+        if args.twist_topic is None and not Path(args.joy_config).is_file():
+            raise ValueError(f"--joy-config: {args.joy_config} not found")
+    except (ScenarioError, ValueError) as exc:
+        print(f"sa-qd live: {exc}", file=sys.stderr)
+        return 2
+
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.parameter import Parameter
+    from rclpy.serialization import serialize_message
+
+    from sa_qd_assist.ros import conversions as cv
+    from sa_qd_assist.ros.assistance_node import AssistanceNode
+    from sa_qd_assist.ros.ros_common import TOPICS, spin_until_shutdown
+    from sa_qd_msgs.msg import EvaluationResult
+    from sa_qd_msgs.msg import Scenario as ScenarioMsg
+    from sa_qd_worker.ros.arm_node import ArmNode, EpisodeConfig, msgtype_name
+    from sa_qd_worker.ros.bag import BagRecorder, choose_bag_path
+    from sa_qd_worker.ros.joy_teleop_node import JoyTeleopNode
+
+    rclpy.init(args=["sa-qd-live", "--ros-args", *args.ros_args])
+    ns = args.namespace
+    user_remap = ["--ros-args", "-r", f"{TOPICS['user_cmd']}:={args.twist_topic}"] if args.twist_topic else None
+    arm = ArmNode(namespace=ns, cli_args=user_remap, parameter_overrides=[Parameter("sim", value=args.sim)])
+    assist = AssistanceNode(namespace=ns, cli_args=user_remap, parameter_overrides=[
+        Parameter("policy", value=args.policy), Parameter("mode", value="live")])
+    nodes: list[Any] = [arm, assist]
+    joy = None
+    if args.twist_topic is None:
+        joy = JoyTeleopNode(namespace=ns, cli_args=["--ros-args", "--params-file", args.joy_config,
+                                                    "-r", f"{TOPICS['joy']}:={args.joy_topic or '/joy'}"])
+        nodes.append(joy)
+    executor = SingleThreadedExecutor()
+    for node in nodes:
+        executor.add_node(node)
+
+    recorder = None
+    topic_scenario = arm.resolve_topic_name(TOPICS["scenario"])
+    topic_result = arm.resolve_topic_name(TOPICS["result"])
+    if not args.no_bag:
+        path = choose_bag_path(Path(args.bag_dir).resolve(), "live", int(time.time()), "live")
+        recorder = BagRecorder(path, start_wall_ns=time.time_ns(), custom_data={
+            "sa_qd.format": "sa-qd-evaluation-1", "sa_qd.policy": args.policy, "sa_qd.mode": "live",
+            "sa_qd.scenario": scenario.to_json()})
+        recorder.add_topic(topic_scenario, msgtype_name(ScenarioMsg), latched=True)
+        recorder.add_topic(topic_result, msgtype_name(EvaluationResult), latched=True)
+        recorder.write(topic_scenario, 0, serialize_message(cv.scenario_msg(scenario)))
+
+    if recorder is not None and joy is not None:
+        # The joystick input is part of the episode too: record it as it arrives.
+        from sensor_msgs.msg import Joy
+
+        joy_topic = joy.resolve_topic_name(TOPICS["joy"])
+        recorder.add_topic(joy_topic, msgtype_name(Joy))
+
+        def tap(data: bytes) -> None:
+            if arm.busy and not recorder.closed:
+                recorder.write(joy_topic, arm.now_ns, data)
+
+        arm.create_subscription(Joy, joy_topic, tap, 100, raw=True)
+
+    outcome: dict[str, Any] = {}
+    t0 = time.perf_counter()
+
+    def done(result: dict | None, error: str) -> None:
+        outcome["result"], outcome["error"] = result, error
+        rclpy.try_shutdown()
+
+    config = EpisodeConfig(rate_hz=rate, lockstep=False, wait_human=False, wait_assist=True,
+                           need_belief=False, ready_timeout_s=args.ready_timeout, sim=args.sim)
+    arm.start_episode(scenario, config, on_done=done, recorder=recorder)
+    print(json.dumps({"event": "started", "namespace": ns, "episode": arm.episode_id,
+                      "human_input": args.twist_topic or (args.joy_topic or "/joy")}), flush=True)
+
+    def on_exit() -> None:
+        if joy is not None and rclpy.ok():
+            joy.stop()
+
+    spin_until_shutdown(nodes, executor=executor, on_exit=on_exit)
+    result, error = outcome.get("result"), outcome.get("error", "interrupted")
+    if result is not None:
+        result["policy"] = args.policy
+        result["wall_time"] = time.perf_counter() - t0
+    msg = cv.result_msg(result, ok=result is not None, error=error or "", run_id="live", worker_id="live")
+    out: dict[str, Any] = dict(result) if result is not None else {"ok": False, "error": error}
+    if recorder is not None:
+        if result is None and error == "interrupted":
+            recorder.abort()  # stays *.partial: the episode never finished
+        else:
+            msg.bag_path = str(recorder.path)
+            recorder.write(topic_result, arm.now_ns, serialize_message(msg))
+            out["bag_path"] = str(recorder.close())
+    print(json.dumps(out))
+    return 0 if result is not None else 1

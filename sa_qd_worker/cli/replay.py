@@ -1,0 +1,192 @@
+"""``sa-qd replay BAG``: play an evaluation bag back on ROS 2, re-simulate it, or plot it.
+
+* default: publish every recorded message on its recorded topic (fully-qualified names,
+  remappable with ``--ros-args -r /old:=/new``) with its recorded type and QoS (latched
+  topics stay latched), at the recorded pace (log-time gaps divided by ``--rate``), like
+  ``ros2 bag play``. Bags are stamped in sim time, so ``--rate 1`` replays at sim pace.
+* ``--resimulate``: run the stored scenario again in-process with the stored policy, sim
+  mode and rate, and report whether the result is identical to the stored one (exit 0 if
+  identical, 1 if not).
+* ``--plot OUT.png``: draw the recorded episode (top view and belief over time).
+
+``--resimulate`` / ``--plot`` replace the playback unless ``--play`` is also given.
+Prints one JSON object with what was done.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import json
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("bag", help="rosbag2 folder written by a worker (sa-qd worker / sa-qd live)")
+    p.add_argument("--rate", type=float, default=1.0, help="playback speed factor (default 1 = recorded pace)")
+    p.add_argument("--delay", type=float, default=0.5, help="wait before the first message [s] (discovery)")
+    p.add_argument("--wait-for", action="append", default=[], metavar="TOPIC",
+                   help="before playing, wait (max 30 s) until TOPIC has a subscriber (repeatable)")
+    p.add_argument("--resimulate", action="store_true",
+                   help="re-run the stored scenario in-process and report whether the result is identical")
+    p.add_argument("--plot", metavar="OUT.png", help="draw the recorded episode")
+    p.add_argument("--play", action="store_true", help="also play back with --resimulate / --plot")
+    p.add_argument("--ros-args", dest="ros_args", nargs=argparse.REMAINDER, default=[],
+                   help="ROS arguments of the replay node (e.g. -r /old/topic:=/new/topic)")
+
+
+def _msg_class(msgtype: str) -> type:
+    pkg, kind, name = msgtype.split("/")
+    return getattr(importlib.import_module(f"{pkg}.{kind}"), name)
+
+
+def _load(bag: Path) -> tuple[list[tuple[str, str, int, bytes]], dict[str, bool]]:
+    """(messages as (topic, msgtype, log_ns, raw) in log order, {topic: latched})."""
+    from rosbags.highlevel import AnyReader
+
+    from sa_qd_worker.ros.bag import typestore
+
+    with AnyReader([bag], default_typestore=typestore()) as reader:
+        latched = {}
+        for c in reader.connections:
+            qos = getattr(c.ext, "offered_qos_profiles", []) or []
+            latched[c.topic] = any(getattr(q.durability, "name", "") == "TRANSIENT_LOCAL" for q in qos)
+        msgs = [(c.topic, c.msgtype, t, bytes(raw)) for c, t, raw in reader.messages()]
+    return msgs, latched
+
+
+def _only(msgs: list, suffix: str, msgtype: str) -> list[Any]:
+    from rclpy.serialization import deserialize_message
+
+    cls = _msg_class(msgtype)
+    return [deserialize_message(raw, cls) for topic, mt, _, raw in msgs
+            if mt == msgtype and topic.rsplit("/", 1)[-1] == suffix]
+
+
+def play(msgs: list[tuple[str, str, int, bytes]], latched: dict[str, bool], *, rate: float, delay: float,
+         ros_args: list[str], wait_for: list[str] = ()) -> dict[str, Any]:
+    """Publish ``msgs`` at the recorded pace / ``rate``; returns {topic: count}, duration."""
+    import rclpy
+
+    from sa_qd_assist.ros.ros_common import LATCHED_QOS, LOCKSTEP_QOS
+
+    rclpy.init(args=["sa-qd-replay", "--ros-args", *ros_args])
+    node = rclpy.create_node("sa_qd_replay")
+    counts: dict[str, int] = {}
+    try:
+        pubs = {}
+        for topic, msgtype, _, _ in msgs:
+            if topic not in pubs:
+                pubs[topic] = node.create_publisher(_msg_class(msgtype), topic,
+                                                    LATCHED_QOS if latched.get(topic) else LOCKSTEP_QOS)
+        t_wait = time.monotonic()
+        by_name = {p.topic_name: p for p in pubs.values()}
+        unknown = [t for t in wait_for if t not in by_name]
+        if unknown:
+            raise ValueError(f"--wait-for: not a (remapped) topic of the bag: {', '.join(unknown)}")
+        while any(by_name[t].get_subscription_count() < 1 for t in wait_for):
+            if time.monotonic() - t_wait > 30.0:
+                raise ValueError(f"--wait-for: no subscriber within 30 s on {', '.join(wait_for)}")
+            time.sleep(0.02)
+        waited = time.monotonic() - t_wait
+        time.sleep(max(0.0, delay))
+        matched = {p.topic_name: p.get_subscription_count() for p in pubs.values()}
+        t_first = msgs[0][2] if msgs else 0
+        start = time.monotonic()
+        for topic, _, t, raw in msgs:
+            if not rclpy.ok():
+                break
+            due = start + (t - t_first) / 1e9 / rate
+            wait = due - time.monotonic()
+            if wait > 0:
+                time.sleep(wait)
+            pubs[topic].publish(raw)
+            counts[pubs[topic].topic_name] = counts.get(pubs[topic].topic_name, 0) + 1
+        duration = time.monotonic() - start
+        time.sleep(0.2)  # let reliable deliveries finish before the publishers go away
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return {"published": sum(counts.values()), "topics": counts, "duration_s": duration,
+            "subscribers_at_start": matched, "waited_s": waited}
+
+
+def resimulate(msgs: list) -> dict[str, Any]:
+    """Re-run the stored scenario in-process; compare with the stored result."""
+    from sa_qd_assist.ros import conversions as cv
+    from sa_qd_worker.sim.episode import evaluate_scenario
+
+    scenarios = _only(msgs, "scenario", "sa_qd_msgs/msg/Scenario")
+    results = _only(msgs, "result", "sa_qd_msgs/msg/EvaluationResult")
+    if not scenarios or not results:
+        raise ValueError("the bag holds no scenario or no result message (not an evaluation bag?)")
+    stored_msg = results[-1]
+    if not stored_msg.ok:
+        raise ValueError(f"the stored evaluation failed ({stored_msg.error}): nothing to compare")
+    if stored_msg.policy == "external":
+        raise ValueError("the bag was recorded with an external assistance node: it cannot be re-simulated")
+    stored = cv.result_dict_from_msg(stored_msg)
+    scenario = cv.scenario_dict_from_msg(scenarios[0])
+    fresh = evaluate_scenario(scenario, {"policy": stored["policy"], "sim": stored["sim"],
+                                         "rate_hz": stored["rate_hz"]})
+    keys = [k for k in fresh if k not in ("wall_time",)]
+    diff = {k: {"stored": stored.get(k), "resimulated": fresh[k]} for k in keys if stored.get(k) != fresh[k]}
+    return {"identical": not diff, "differences": diff, "policy": stored["policy"],
+            "assessment": fresh["assessment"], "outcome": fresh.get("outcome")}
+
+
+def plot(msgs: list, out: str) -> None:
+    """Top view of the recorded end-effector path and the belief over time."""
+    from sa_qd_assist.core.scenario import Scenario, build_scene
+    from sa_qd_assist.ros import conversions as cv
+    from sa_qd_worker.sim.human_model import SimulatedHuman
+    from sa_qd_worker.sim.scenario_plot import plot_episode
+
+    scenario = Scenario.from_dict(cv.scenario_dict_from_msg(_only(msgs, "scenario", "sa_qd_msgs/msg/Scenario")[0]))
+    poses = _only(msgs, "ee_pose", "geometry_msgs/msg/PoseStamped")
+    beliefs = _only(msgs, "belief", "sa_qd_msgs/msg/Belief")[1:]  # the first is the ready signal
+    results = _only(msgs, "result", "sa_qd_msgs/msg/EvaluationResult")
+    trace = {
+        "t": [cv.stamp_ns(p) / 1e9 for p in poses],
+        "ee_pos": [cv.pose_from_msg(p)[0].tolist() for p in poses],
+        "belief": [list(b.probabilities) for b in beliefs],
+        "waypoints": SimulatedHuman(scenario, build_scene(scenario)).waypoints.tolist(),
+    }
+    result = cv.result_dict_from_msg(results[-1]) if results else {}
+    plot_episode(scenario, trace, result, out)
+
+
+def run(args: argparse.Namespace) -> int:
+    bag = Path(args.bag)
+    if bag.name.endswith(".partial") or not (bag / "metadata.yaml").is_file():
+        print(f"sa-qd replay: {bag} is not a complete rosbag2 folder (no metadata.yaml; a *.partial "
+              f"folder is an evaluation that never finished)", file=sys.stderr)
+        return 2
+    if not args.rate > 0:
+        print(f"sa-qd replay: --rate: expected a value > 0, got {args.rate}", file=sys.stderr)
+        return 2
+    msgs, latched = _load(bag)
+    out: dict[str, Any] = {"bag": str(bag), "messages": len(msgs)}
+    rc = 0
+    try:
+        if args.resimulate:
+            out["resimulate"] = resimulate(msgs)
+            rc = 0 if out["resimulate"]["identical"] else 1
+        if args.plot:
+            plot(msgs, args.plot)
+            out["plot"] = args.plot
+    except ValueError as exc:
+        print(f"sa-qd replay: {exc}", file=sys.stderr)
+        return 2
+    if args.play or not (args.resimulate or args.plot):
+        try:
+            out["play"] = play(msgs, latched, rate=args.rate, delay=args.delay, ros_args=args.ros_args,
+                               wait_for=args.wait_for)
+        except ValueError as exc:
+            print(f"sa-qd replay: {exc}", file=sys.stderr)
+            return 2
+    print(json.dumps(out))
+    return rc

@@ -1,0 +1,253 @@
+"""``sa-qd worker``: serve EvaluateScenario over the teleop nodes until SIGINT/SIGTERM.
+
+The worker process hosts the service and the arm node; the human node and the assistance
+node run in the same executor (``--nodes inprocess``, the default: measured faster, see
+docs/topics.md) or as child processes (``--nodes processes``) that it starts and ends.
+``--assist external`` starts no assistance node: whichever node serves the contract in
+the worker's namespace is driven. Everything after ``--ros-args`` goes to every node (and
+child), e.g. ``--ros-args -r cmd_vel:=/my_assist/cmd_vel``.
+
+On start it prints one JSON line ``{"event": "ready", "worker_id", "service", "namespace"}``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+from sa_qd_worker.ros.request_options import ASSIST_CHOICES
+
+NODE_LAYOUTS = ("inprocess", "processes")
+DEFAULT_NODES = "inprocess"
+EXECUTORS = ("events", "single")
+#: rclpy's C++ EventsExecutor: measured 2.3x faster per tick than the SingleThreadedExecutor
+#: (docs/topics.md). ``$SA_QD_WORKER_EXECUTOR`` overrides the default.
+DEFAULT_EXECUTOR = os.environ.get("SA_QD_WORKER_EXECUTOR", "events")
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--id", dest="worker_id", default=None,
+                   help="worker id (letters, digits, _); default w<pid>. Service: <prefix>/<id>/evaluate")
+    p.add_argument("--assist", choices=ASSIST_CHOICES, default="ho",
+                   help="assistance node to start with this default policy, or external (start none)")
+    p.add_argument("--nodes", choices=NODE_LAYOUTS, default=DEFAULT_NODES,
+                   help=f"human/assistance nodes in the worker's executor or as child processes "
+                        f"(default {DEFAULT_NODES})")
+    p.add_argument("--bag-dir", default=os.environ.get("SA_QD_BAG_DIR", "bags"),
+                   help="where evaluation bags go (default $SA_QD_BAG_DIR or ./bags)")
+    p.add_argument("--no-bags", action="store_true", help="never write bags")
+    p.add_argument("--sim", choices=("kinematic", "dynamic"), default="kinematic",
+                   help="default simulation mode (a request's options_json.sim overrides it)")
+    p.add_argument("--prefix", default=None, help="namespace prefix (default /sa_qd/workers)")
+    p.add_argument("--executor", choices=EXECUTORS, default=DEFAULT_EXECUTOR,
+                   help=f"rclpy executor of the worker process (default {DEFAULT_EXECUTOR}: measured faster)")
+    p.add_argument("--startup-timeout", type=float, default=30.0,
+                   help="seconds to wait for the nodes to connect [s]")
+    p.add_argument("--ros-args", dest="ros_args", nargs=argparse.REMAINDER, default=[],
+                   help="ROS arguments for every node (remapping -r, parameters -p)")
+
+
+class WorkerStack:
+    """The nodes of one worker, in this process (plus child processes with ``nodes='processes'``).
+
+    Args:
+        worker_id: the worker id. assist: a policy name or ``external``.
+        nodes: ``inprocess`` or ``processes``. bag_dir: None = no bags.
+        sim: default simulation mode. ros_args: extra ROS arguments for every node.
+        prefix: namespace prefix; the namespace is ``<prefix>/<worker_id>``.
+    """
+
+    def __init__(self, *, worker_id: str, assist: str = "ho", nodes: str = DEFAULT_NODES,
+                 bag_dir: Path | None = None, sim: str = "kinematic", ros_args: list[str] | None = None,
+                 prefix: str | None = None, executor: str = DEFAULT_EXECUTOR) -> None:
+        from sa_qd_assist.ros.ros_common import DEFAULT_WORKER_NS, worker_namespace
+
+        if assist not in ASSIST_CHOICES:
+            raise ValueError(f"assist: expected one of {', '.join(ASSIST_CHOICES)}, got {assist!r}")
+        if nodes not in NODE_LAYOUTS:
+            raise ValueError(f"nodes: expected one of {', '.join(NODE_LAYOUTS)}, got {nodes!r}")
+        self.worker_id = worker_id
+        self.namespace = worker_namespace(worker_id, prefix or DEFAULT_WORKER_NS)
+        self.assist = assist
+        self.layout = nodes
+        if executor not in EXECUTORS:
+            raise ValueError(f"executor: expected one of {', '.join(EXECUTORS)}, got {executor!r}")
+        self.executor_kind = executor
+        self.bag_dir = bag_dir
+        self.sim = sim
+        self.ros_args = list(ros_args or [])
+        self.nodes: list[Any] = []
+        self.group = None
+        self.executor = None
+        self.worker = None
+        self.service_name = ""
+        self._param_client = None
+
+    def start(self, *, timeout_s: float = 30.0) -> str:
+        """Init rclpy (if needed), create the nodes, wait until they are connected, serve.
+
+        Returns:
+            the service name.
+        Raises:
+            RuntimeError: the nodes did not connect within ``timeout_s``, or a child exited.
+        """
+        import rclpy
+        from rclpy.parameter import Parameter
+
+        from sa_qd_assist.ros.ros_common import make_executor
+        from sa_qd_worker.ros.arm_node import ArmNode, EpisodeConfig
+        from sa_qd_worker.ros.worker_service import WorkerNode
+
+        if not rclpy.ok():
+            rclpy.init(args=["sa-qd-worker", "--ros-args", *self.ros_args])
+        ns = self.namespace
+        self.executor = make_executor(self.executor_kind)
+        from sa_qd_assist.ros.ros_common import lean_node_kwargs
+
+        arm = ArmNode(namespace=ns, **lean_node_kwargs([Parameter("sim", value=self.sim)]))
+        self.nodes.append(arm)
+        set_policy = None
+        external = self.assist == "external"
+        if self.layout == "inprocess":
+            from sa_qd_assist.ros.assistance_node import AssistanceNode
+            from sa_qd_worker.ros.human_node import HumanNode
+
+            self.nodes.append(HumanNode(namespace=ns, **lean_node_kwargs()))
+            if not external:
+                assist = AssistanceNode(namespace=ns, **lean_node_kwargs([
+                    Parameter("policy", value=self.assist), Parameter("mode", value="lockstep")]))
+                self.nodes.append(assist)
+
+                def set_policy(name: str, done) -> None:
+                    result = assist.set_parameters([Parameter("policy", value=name)])[0]
+                    done(None if result.successful else result.reason)
+        else:
+            self._start_children(ns, external)
+        self.worker = WorkerNode(arm, worker_id=self.worker_id, assist=self.assist, set_policy=set_policy,
+                                 bag_dir=self.bag_dir, namespace=ns,
+                                 **(lean_node_kwargs() if self.layout == "inprocess" or external else {}))
+        self.nodes.append(self.worker)
+        if self.layout == "processes" and not external:
+            self.worker.set_policy = self._remote_policy_setter(ns)
+        for node in self.nodes:
+            self.executor.add_node(node)
+        deadline = time.monotonic() + timeout_s
+        while True:
+            # An external assistance node may come later: only this worker's own nodes.
+            missing = arm.peers_missing(EpisodeConfig(), assist=not external)
+            if self._param_client is not None and not self._param_client.services_are_ready():
+                missing.append(f"the parameter services of {ns}/assistance")
+            if not missing:
+                break
+            self._check_children()
+            if time.monotonic() > deadline:
+                raise RuntimeError(f"worker {self.worker_id}: nodes not connected within {timeout_s:g} s: "
+                                   f"waiting for {' and '.join(missing)}")
+            self.executor.spin_once(timeout_sec=0.05)
+        self.service_name = self.worker.serve()
+        return self.service_name
+
+    def _start_children(self, ns: str, external: bool) -> None:
+        from sa_qd_assist.ros.ros_common import EXECUTOR_ENV, PARENT_PID_ENV
+        from sa_qd_worker.ros.processes import RosProcessGroup
+
+        log_dir = os.environ.get("ROS_LOG_DIR") or str(Path.home() / ".ros" / "log")
+        self.group = RosProcessGroup(domain_id=int(os.environ.get("ROS_DOMAIN_ID", "0") or 0),
+                                     log_dir=log_dir, localhost_only=False,
+                                     env={PARENT_PID_ENV: str(os.getpid()), EXECUTOR_ENV: self.executor_kind})
+        common = ["--ros-args", *self.ros_args, "-r", f"__ns:={ns}"]
+        self.group.python("-m", "sa_qd_worker.ros.human_node", *common, name="human", stdout=None, stderr=None)
+        if not external:
+            self.group.python("-m", "sa_qd_assist.ros.assistance_node", *common, "-p", f"policy:={self.assist}",
+                              "-p", "mode:=lockstep", name="assistance", stdout=None, stderr=None)
+
+    def _check_children(self) -> None:
+        if self.group is None:
+            return
+        for proc in self.group.processes:
+            if proc.poll() is not None:
+                raise RuntimeError(f"worker {self.worker_id}: child {proc.args} exited with {proc.returncode}")
+
+    def _remote_policy_setter(self, ns: str):
+        from rclpy.callback_groups import ReentrantCallbackGroup
+        from rclpy.parameter import Parameter
+        from rclpy.parameter_client import AsyncParameterClient
+
+        from sa_qd_assist.ros.ros_common import steady_clock
+
+        client = AsyncParameterClient(self.worker, f"{ns}/assistance", callback_group=ReentrantCallbackGroup())
+        self._param_client = client
+
+        def set_policy(name: str, done) -> None:
+            if not client.services_are_ready():
+                done("the assistance node's parameter service is not available")
+                return
+            state = {"done": False}
+
+            def finish(error: str | None) -> None:
+                if not state["done"]:
+                    state["done"] = True
+                    self.worker.destroy_timer(timer)
+                    done(error)
+
+            def answered(future) -> None:
+                result = future.result().results[0]
+                finish(None if result.successful else result.reason)
+
+            timer = self.worker.create_timer(5.0, lambda: finish("no answer within 5 s"), clock=steady_clock())
+            client.set_parameters([Parameter("policy", value=name)]).add_done_callback(answered)
+
+        return set_policy
+
+    def spin(self) -> int:
+        """Serve until SIGINT/SIGTERM (or shutdown); then clean up (children ended)."""
+        from sa_qd_assist.ros.ros_common import spin_until_shutdown
+
+        try:
+            return spin_until_shutdown(self.nodes, executor=self.executor, on_exit=self._stop_children)
+        finally:
+            self._stop_children()
+
+    def _stop_children(self) -> None:
+        if self.group is not None:
+            self.group.stop()
+            self.group = None
+
+    def close(self) -> None:
+        """Destroy the nodes and end the children (when not spun through :meth:`spin`)."""
+        import rclpy
+
+        self._stop_children()
+        if self.executor is not None:
+            self.executor.shutdown()
+        for node in self.nodes:
+            node.destroy_node()
+        self.nodes.clear()
+        rclpy.try_shutdown()
+
+
+def run(args: argparse.Namespace) -> int:
+    worker_id = args.worker_id or f"w{os.getpid()}"
+    bag_dir = None if args.no_bags else Path(args.bag_dir).resolve()
+    try:
+        stack = WorkerStack(worker_id=worker_id, assist=args.assist, nodes=args.nodes, bag_dir=bag_dir,
+                            sim=args.sim, ros_args=args.ros_args, prefix=args.prefix, executor=args.executor)
+    except ValueError as exc:
+        print(f"sa-qd worker: {exc}", file=sys.stderr)
+        return 2
+    try:
+        service = stack.start(timeout_s=args.startup_timeout)
+    except (RuntimeError, KeyboardInterrupt) as exc:
+        print(f"sa-qd worker: {exc}", file=sys.stderr)
+        stack.close()
+        return 1
+    print(json.dumps({"event": "ready", "worker_id": worker_id, "service": service,
+                      "namespace": stack.namespace, "assist": args.assist, "nodes": args.nodes,
+                      "executor": args.executor,
+                      "bag_dir": str(bag_dir) if bag_dir else None}), flush=True)
+    return stack.spin()

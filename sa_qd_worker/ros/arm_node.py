@@ -1,0 +1,429 @@
+"""Arm node: the PyBullet JACO2 arm behind the teleop topics (docs/topics.md).
+
+Owns a :class:`sa_qd_worker.sim.episode.Episode` per episode. Publishes ``clock`` (sim time),
+``joint_states``, ``ee_pose``, the latched ``scene`` and ``episode_start``; subscribes the
+robot's ``cmd_vel``, the human's ``human/cmd_vel``, the assistance ``belief`` and the human's
+``episode_ack``.
+
+Episode protocol: publish ``episode_start`` + ``scene`` (latched), wait for the human's
+``EpisodeAck`` and the assistance node's first ``Belief`` of the episode (each optional,
+``ready_timeout_s``), then
+
+* lockstep: publish tick k's observation, wait for the k-th human twist, robot twist and
+  belief (``tick_timeout_s``; a silent node fails the evaluation with a message naming what
+  is missing), ``Episode.advance``, publish tick k+1's observation, ...
+* live: every ``1 / rate_hz`` s of wall-clock time, advance with the latest robot twist
+  (sample-and-hold; zero before the first) and publish the next observation.
+
+Every message it publishes or receives during an episode goes to the episode's bag
+(the recorder is given by the worker): it sees every topic of the contract, so no extra
+recording subscriptions are needed. Run alone::
+
+    python -m sa_qd_worker.ros.arm_node --ros-args -p scenario:=scenario.json -p lockstep:=false
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+import rclpy
+from geometry_msgs.msg import PoseStamped, Twist
+from rclpy.node import Node
+from rclpy.serialization import deserialize_message, serialize_message
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+
+from sa_qd_assist.core.scenario import Scenario
+from sa_qd_assist.ros import conversions as cv
+from sa_qd_assist.ros.ros_common import (
+    LATCHED_QOS,
+    LOCKSTEP_QOS,
+    publisher,
+    spin_until_shutdown,
+    steady_clock,
+    subscription,
+)
+from sa_qd_msgs.msg import Belief, EpisodeAck, EpisodeStart, Scene
+from sa_qd_worker.ros.bag import joint_state_cdr
+from sa_qd_worker.sim.episode import DEFAULT_RATE_HZ, SIM_MODES, Episode, shared_arm
+from sa_qd_worker.sim.lockstep import TickInputs
+
+__all__ = ["ArmNode", "EpisodeConfig", "main"]
+
+#: (key in TOPICS, message class, latched) of everything the arm node publishes.
+_PUBLISHED = (
+    ("clock", Clock, False), ("joint_states", JointState, False), ("ee_pose", PoseStamped, False),
+    ("scene", Scene, True), ("episode_start", EpisodeStart, True),
+)
+#: ... and subscribes.
+_SUBSCRIBED = (
+    ("robot_cmd", Twist), ("user_cmd", Twist), ("belief", Belief), ("episode_ack", EpisodeAck),
+)
+
+
+def msgtype_name(cls: type) -> str:
+    """``geometry_msgs/msg/Twist`` for the generated class ``Twist``."""
+    module = cls.__module__.split(".")
+    return f"{module[0]}/msg/{cls.__name__}"
+
+
+class EpisodeConfig:
+    """Options of one episode on the arm node.
+
+    Args:
+        rate_hz: control rate [Hz].
+        lockstep: lockstep (search) or wall-clock pace (live).
+        wait_human: wait for the human's EpisodeAck before tick 0 (and, in lockstep, need
+            one human twist per tick).
+        wait_assist: wait for the assistance node's first Belief before tick 0.
+        need_belief: lockstep needs one Belief per tick (else the result's final belief is
+            uniform).
+        tick_timeout_s: lockstep: max wall time [s] waiting for one tick's inputs.
+        ready_timeout_s: max wall time [s] waiting for the peers and their ready signals.
+        sim: 'kinematic' or 'dynamic' (None: the node's ``sim`` parameter).
+    """
+
+    def __init__(self, *, rate_hz: float = DEFAULT_RATE_HZ, lockstep: bool = True,
+                 sim: str | None = None,
+                 wait_human: bool = True, wait_assist: bool = True, need_belief: bool = True,
+                 tick_timeout_s: float = 5.0, ready_timeout_s: float = 10.0) -> None:
+        for name, v in (("tick_timeout_s", tick_timeout_s), ("ready_timeout_s", ready_timeout_s)):
+            if not (isinstance(v, (int, float)) and v > 0):
+                raise ValueError(f"{name}: expected a number > 0 [s], got {v!r}")
+        if sim is not None and sim not in SIM_MODES:
+            raise ValueError(f"sim: expected one of {', '.join(SIM_MODES)}, got {sim!r}")
+        self.sim = sim
+        self.rate_hz = float(rate_hz)
+        self.lockstep = bool(lockstep)
+        self.wait_human = bool(wait_human)
+        self.wait_assist = bool(wait_assist)
+        self.need_belief = bool(need_belief)
+        self.tick_timeout_s = float(tick_timeout_s)
+        self.ready_timeout_s = float(ready_timeout_s)
+
+
+class ArmNode(Node):
+    """The arm. See the module docstring.
+
+    Args:
+        node_name, namespace, cli_args, parameter_overrides: passed to ``Node``.
+    """
+
+    def __init__(self, node_name: str = "arm", **node_kwargs: Any) -> None:
+        super().__init__(node_name, **node_kwargs)
+        self.sim = self.declare_parameter("sim", "kinematic").value
+        self.frame_id = self.declare_parameter("frame_id", cv.BASE_FRAME).value
+        if self.sim not in SIM_MODES:
+            raise ValueError(f"parameter sim: expected one of {', '.join(SIM_MODES)}, got {self.sim!r}")
+        self.arm = shared_arm(self.sim)
+        self.joint_names = tuple(getattr(self.arm, "joint_names", ()))
+        self._pub = {}
+        self._topic = {}
+        for key, cls, latched in _PUBLISHED:
+            pub = publisher(self, cls, key, LATCHED_QOS if latched else LOCKSTEP_QOS)
+            self._pub[key] = pub
+            self._topic[key] = (pub.topic_name, msgtype_name(cls), latched)
+        handlers = {"robot_cmd": self._on_robot, "user_cmd": self._on_user,
+                    "belief": self._on_belief, "episode_ack": self._on_ack}
+        self._subs = {}
+        for key, cls in _SUBSCRIBED:
+            sub = subscription(self, cls, key, handlers[key], LOCKSTEP_QOS, raw=True)
+            self._subs[key] = sub
+            self._topic[key] = (sub.topic_name, msgtype_name(cls), False)
+        # Episode ids start from the wall clock so a restarted arm never reuses one.
+        self._episode_id = time.time_ns() // 1000
+        self._ep: Episode | None = None
+        self._cfg: EpisodeConfig | None = None
+        self._inputs: TickInputs | None = None
+        self._rec: Any = None
+        self._on_done: Callable[[dict | None, str], None] | None = None
+        self._state = "idle"  # idle | connecting | handshake | running
+        self._scenario: Scenario | None = None
+        self._acked = self._ready = False
+        self._t_state = 0.0
+        self._t_progress = 0.0
+        self._now_ns = 0
+        self._live_timer = None
+        self.tick_latencies: list[float] = []
+        self._t_published = 0.0
+        self._steady = steady_clock()
+        self.create_timer(0.05, self._check_timeouts, clock=self._steady)
+
+    # --- public API ------------------------------------------------------------------------
+    @property
+    def busy(self) -> bool:
+        """An episode is in progress."""
+        return self._state != "idle"
+
+    @property
+    def episode_id(self) -> int:
+        """Id of the current (or last) episode (``Scene.episode``)."""
+        return self._episode_id
+
+    @property
+    def now_ns(self) -> int:
+        """Sim time of the current tick [ns] (0 before tick 0)."""
+        return self._now_ns
+
+    def topics(self) -> dict[str, tuple[str, str, bool]]:
+        """key -> (resolved topic name, message type, latched) of every topic it touches."""
+        return dict(self._topic)
+
+    def start_episode(self, scenario: Scenario, config: EpisodeConfig, *,
+                      on_done: Callable[[dict | None, str], None], recorder: Any = None) -> int:
+        """Reset the arm for ``scenario`` and run one episode over the topics.
+
+        ``on_done(result, error)`` is called from an executor callback when it ends:
+        ``(EpisodeResult.to_dict(), "")`` or ``(None, reason)``.
+
+        Returns:
+            the episode id.
+        Raises:
+            RuntimeError: an episode is already running.
+            ValueError: bad options.
+        """
+        if self.busy:
+            raise RuntimeError("start_episode() while an episode is running")
+        arm = self.arm if config.sim in (None, self.sim) else shared_arm(config.sim)
+        self._ep = Episode(scenario, arm=arm, rate_hz=config.rate_hz)
+        self._cfg = config
+        self._inputs = TickInputs(lockstep=config.lockstep,
+                                  need_user=config.wait_human and config.lockstep,
+                                  need_belief=config.need_belief)
+        self._rec = recorder
+        self._on_done = on_done
+        self._episode_id += 1
+        self._acked = not config.wait_human
+        self._ready = not config.wait_assist
+        self._now_ns = 0
+        self.tick_latencies = []
+        if recorder is not None:
+            for name, mtype, latched in self._topic.values():
+                recorder.add_topic(name, mtype, latched=latched)
+        self._scenario = scenario
+        self._set_state("connecting")
+        self._maybe_connect()
+        return self._episode_id
+
+    def peers_missing(self, config: EpisodeConfig | None = None, *, assist: bool = True) -> list[str]:
+        """What the episode still waits for on the graph: matched subscribers of ``ee_pose``
+        (the human and the assistance node), matched publishers of ``cmd_vel`` / ``belief`` /
+        ``human/cmd_vel`` / ``episode_ack``. Empty when everything is connected.
+        ``assist=False`` leaves the assistance node out (a worker starting before it)."""
+        cfg = config or self._cfg
+        missing = []
+        n_pose = int(cfg.wait_human) + int(cfg.wait_assist and assist)
+        if self._pub["ee_pose"].get_subscription_count() < n_pose:
+            missing.append(f"{n_pose} subscriber(s) of {self._topic['ee_pose'][0]}")
+        need = [("robot_cmd", assist), ("belief", assist and (cfg.need_belief or cfg.wait_assist)),
+                ("user_cmd", cfg.wait_human), ("episode_ack", cfg.wait_human)]
+        for key, needed in need:
+            if needed and self._subs[key].get_publisher_count() < 1:
+                missing.append(f"a publisher of {self._topic[key][0]}")
+        return missing
+
+    def _maybe_connect(self) -> None:
+        if self._state != "connecting" or self.peers_missing():
+            return
+        config = self._cfg
+        start = EpisodeStart()
+        start.header.frame_id = self.frame_id
+        start.episode = self._episode_id
+        start.scenario = cv.scenario_msg(self._scenario)
+        start.rate_hz = config.rate_hz
+        start.lockstep = config.lockstep
+        self._publish("episode_start", start)
+        self._publish("scene", cv.scene_msg(self._ep.scene, episode=self._episode_id, dt=self._ep.dt,
+                                            frame_id=self.frame_id))
+        self._state = "handshake"
+        self._maybe_start()
+
+    def abort(self, reason: str) -> None:
+        """End the running episode with ``reason`` as the error (no-op when idle)."""
+        if self.busy:
+            self._finish(None, reason)
+
+    # --- internals -------------------------------------------------------------------------
+    def _set_state(self, state: str) -> None:
+        self._state = state
+        self._t_state = self._t_progress = time.monotonic()
+
+    def _publish(self, key: str, msg: Any, bag_data: bytes | None = None) -> None:
+        data = serialize_message(msg)
+        self._pub[key].publish(data)
+        if self._rec is not None:
+            self._rec.write(self._topic[key][0], self._now_ns, data if bag_data is None else bag_data)
+
+    def _record(self, key: str, data: bytes) -> None:
+        if self._rec is not None:
+            self._rec.write(self._topic[key][0], self._now_ns, data)
+
+    def _maybe_start(self) -> None:
+        if self._state != "handshake" or not (self._acked and self._ready):
+            return
+        self._inputs.clear()
+        self._set_state("running")
+        self._publish_observation()
+        if not self._cfg.lockstep:
+            self._live_timer = self.create_timer(self._ep.dt, self._live_step, clock=self._steady)
+
+    def _publish_observation(self) -> None:
+        obs = self._ep.observe()
+        self._now_ns = ns = cv.tick_ns(obs.tick, self._ep.dt)
+        self._publish("clock", cv.clock_msg(ns))
+        if self.joint_names:
+            msg = cv.joint_state_msg(self.joint_names, obs.q, obs.qd, ns, self.frame_id)
+            bag = None if self._rec is None else joint_state_cdr(self.joint_names, obs.q, obs.qd, ns, self.frame_id)
+            self._publish("joint_states", msg, bag)
+        self._publish("ee_pose", cv.pose_msg(obs.ee_pos, obs.ee_quat, ns, self.frame_id))
+        self._t_progress = self._t_published = time.monotonic()
+
+    def _advance(self, robot: np.ndarray, belief: np.ndarray | None, user: np.ndarray | None) -> None:
+        try:
+            done = self._ep.advance(robot, belief=belief, user_twist=user)
+        except ValueError as exc:
+            self._finish(None, f"tick {self._ep.tick}: bad robot command: {exc}")
+            return
+        if done:
+            self._finish(self._ep.result().to_dict(), "")
+        else:
+            self._publish_observation()
+
+    def _try_step(self) -> None:
+        inputs = self._inputs
+        while self._state == "running" and inputs.ready():
+            sample = inputs.pop()
+            if sample.belief_ns is not None and sample.belief_ns != self._now_ns:
+                self._finish(None, f"tick {self._ep.tick}: belief stamped {sample.belief_ns} ns, expected "
+                                   f"{self._now_ns} ns (the assistance node answered out of step)")
+                return
+            self.tick_latencies.append(time.monotonic() - self._t_published)
+            self._advance(sample.robot_twist, sample.belief, sample.user_twist)
+
+    def _live_step(self) -> None:
+        if self._state != "running":
+            return
+        sample = self._inputs.latest()
+        self._advance(sample.robot_twist, sample.belief, sample.user_twist)
+
+    def _finish(self, result: dict | None, error: str) -> None:
+        if self._live_timer is not None:
+            self.destroy_timer(self._live_timer)
+            self._live_timer = None
+        self._state = "idle"
+        cb, self._on_done = self._on_done, None
+        self._rec = None
+        if cb is not None:
+            cb(result, error)
+
+    def _check_timeouts(self) -> None:
+        if self._state == "idle":
+            return
+        now = time.monotonic()
+        cfg = self._cfg
+        if self._state == "connecting":
+            self._maybe_connect()
+            if self._state == "connecting" and now - self._t_state > cfg.ready_timeout_s:
+                self._finish(None, f"episode {self._episode_id}: peers not connected within "
+                                   f"{cfg.ready_timeout_s:g} s: waiting for {' and '.join(self.peers_missing())}")
+        elif self._state == "handshake" and now - self._t_state > cfg.ready_timeout_s:
+            waiting = []
+            if not self._acked:
+                waiting.append(f"an EpisodeAck on {self._topic['episode_ack'][0]} (human node)")
+            if not self._ready:
+                waiting.append(f"a Belief on {self._topic['belief'][0]} (assistance node)")
+            self._finish(None, f"episode {self._episode_id}: no ready signal within "
+                               f"{cfg.ready_timeout_s:g} s: waiting for {' and '.join(waiting)}")
+        elif self._state == "running" and cfg.lockstep and now - self._t_progress > cfg.tick_timeout_s:
+            names = {"user": f"a human Twist on {self._topic['user_cmd'][0]}",
+                     "robot": f"a robot Twist on {self._topic['robot_cmd'][0]}",
+                     "belief": f"a Belief on {self._topic['belief'][0]}"}
+            missing = [names[m] for m in self._inputs.missing()]
+            self._finish(None, f"tick {self._ep.tick}: no input within {cfg.tick_timeout_s:g} s: "
+                               f"waiting for {' and '.join(missing)}")
+
+    def _on_robot(self, data: bytes) -> None:
+        if self._state != "running":
+            return
+        self._record("robot_cmd", data)
+        self._inputs.push_robot(cv.twist_from_msg(deserialize_message(data, Twist)))
+        if self._cfg.lockstep:
+            self._try_step()
+
+    def _on_user(self, data: bytes) -> None:
+        if self._state == "idle":
+            return
+        self._record("user_cmd", data)
+        twist = cv.twist_from_msg(deserialize_message(data, Twist))
+        if self._state == "running" or not self._cfg.lockstep:
+            self._inputs.push_user(twist)
+            if self._cfg.lockstep:
+                self._try_step()
+
+    def _on_belief(self, data: bytes) -> None:
+        if self._state == "idle":
+            return
+        msg = deserialize_message(data, Belief)
+        if msg.episode != self._episode_id:
+            return  # a stale belief of an earlier episode
+        self._record("belief", data)
+        if self._state == "handshake":
+            if not self._ready:  # the first Belief of the episode: the ready signal
+                self._ready = True
+                self._maybe_start()
+            return
+        probs, _ = cv.belief_from_msg(msg)
+        self._inputs.push_belief(probs, cv.stamp_ns(msg))
+        if self._cfg.lockstep:
+            self._try_step()
+
+    def _on_ack(self, data: bytes) -> None:
+        if self._state != "handshake":
+            return
+        msg = deserialize_message(data, EpisodeAck)
+        if msg.episode != self._episode_id:
+            return
+        self._record("episode_ack", data)
+        self._acked = True
+        self._maybe_start()
+
+
+def main(args: list[str] | None = None) -> int:
+    """Standalone: run the episode of parameter ``scenario`` (a JSON file), print the result
+    as JSON and exit. Parameters: ``scenario``, ``lockstep`` (default false: wall-clock pace),
+    ``rate_hz``, ``wait_human``, ``wait_assist``, ``sim``, ``frame_id``."""
+    from sa_qd_assist.core.scenario import load_scenario
+
+    rclpy.init(args=args)
+    node = ArmNode()
+    path = node.declare_parameter("scenario", "").value
+    lockstep = node.declare_parameter("lockstep", False).value
+    rate = node.declare_parameter("rate_hz", DEFAULT_RATE_HZ).value
+    wait_human = node.declare_parameter("wait_human", lockstep).value
+    wait_assist = node.declare_parameter("wait_assist", True).value
+    if not path:
+        node.get_logger().error("parameter scenario (a scenario JSON file) is required")
+        node.destroy_node()
+        rclpy.try_shutdown()
+        return 2
+    out: dict[str, Any] = {}
+
+    def done(result: dict | None, error: str) -> None:
+        out.update(result or {"error": error})
+        node.context.try_shutdown()
+
+    node.start_episode(load_scenario(path), EpisodeConfig(rate_hz=rate, lockstep=lockstep,
+                                                           wait_human=wait_human, wait_assist=wait_assist),
+                       on_done=done)
+    spin_until_shutdown([node])
+    print(json.dumps(out))
+    return 0 if "error" not in out else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

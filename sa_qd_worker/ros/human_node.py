@@ -1,0 +1,84 @@
+"""Human node: the simulated user at the joystick (docs/topics.md).
+
+On a new latched ``episode_start`` it builds the :class:`SimulatedHuman` of the scenario
+and answers ``episode_ack``; then for every ``ee_pose`` it publishes the user's
+``human/cmd_vel`` Twist, as a joystick teleop would. Poses of an earlier episode are
+dropped: the first pose of an episode must be stamped 0 and stamps must increase.
+
+Run alone: ``python -m sa_qd_worker.ros.human_node --ros-args -r __ns:=/sa_qd/workers/w1``.
+"""
+
+from __future__ import annotations
+
+import sys
+from typing import Any
+
+import rclpy
+from geometry_msgs.msg import PoseStamped, Twist
+from rclpy.node import Node
+
+from sa_qd_assist.core.scenario import Scenario, ScenarioError, build_scene
+from sa_qd_assist.ros import conversions as cv
+from sa_qd_assist.ros.ros_common import (
+    LATCHED_QOS,
+    LOCKSTEP_QOS,
+    publisher,
+    spin_until_shutdown,
+    subscription,
+    watch_parent,
+)
+from sa_qd_msgs.msg import EpisodeAck, EpisodeStart
+from sa_qd_worker.sim.human_model import SimulatedHuman
+
+__all__ = ["HumanNode", "main"]
+
+
+class HumanNode(Node):
+    """The simulated user (no parameters beyond the standard ones)."""
+
+    def __init__(self, node_name: str = "human", **node_kwargs: Any) -> None:
+        super().__init__(node_name, **node_kwargs)
+        self._cmd_pub = publisher(self, Twist, "user_cmd", LOCKSTEP_QOS)
+        self._ack_pub = publisher(self, EpisodeAck, "episode_ack", LOCKSTEP_QOS)
+        subscription(self, EpisodeStart, "episode_start", self._on_start, LATCHED_QOS)
+        subscription(self, PoseStamped, "ee_pose", self._on_pose, LOCKSTEP_QOS)
+        self._human: SimulatedHuman | None = None
+        self._episode: int | None = None
+        self._last_ns = -1
+
+    def _on_start(self, msg: EpisodeStart) -> None:
+        if msg.episode == self._episode:
+            return
+        try:
+            scenario = Scenario.from_dict(cv.scenario_dict_from_msg(msg.scenario))
+            self._human = SimulatedHuman(scenario, build_scene(scenario))
+        except (ScenarioError, ValueError) as exc:
+            self.get_logger().error(f"episode {msg.episode}: invalid scenario: {exc}")
+            self._human = None
+            return
+        self._episode = msg.episode
+        self._last_ns = -1
+        ack = EpisodeAck(header=msg.header, episode=msg.episode, node=self.get_fully_qualified_name())
+        self._ack_pub.publish(ack)
+
+    def _on_pose(self, msg: PoseStamped) -> None:
+        if self._human is None:
+            return
+        ns = cv.stamp_ns(msg)
+        if (self._last_ns < 0 and ns != 0) or (self._last_ns >= 0 and ns <= self._last_ns):
+            return  # a pose of an earlier episode
+        self._last_ns = ns
+        pos, _ = cv.pose_from_msg(msg)
+        self._cmd_pub.publish(cv.twist_msg(self._human.act(pos)))
+
+
+def main(args: list[str] | None = None) -> int:
+    """Console entry: spin a :class:`HumanNode` until SIGINT/SIGTERM."""
+    rclpy.init(args=args)
+    node = HumanNode()
+    watch_parent(node)
+    return spin_until_shutdown([node])
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,120 @@
+"""Validation of an EvaluateScenario request's ``policy`` and ``options_json`` (pure, no ROS).
+
+``options_json`` is a JSON object (``""`` = all defaults) with the keys
+
+=================  ==========  =======================================================
+key                default     meaning
+=================  ==========  =======================================================
+rate_hz            40          control rate [Hz], in [1, 1000]
+sim                kinematic   ``kinematic`` or ``dynamic``
+record             true        write the evaluation's bag
+compression        zstd        MCAP chunk compression of the bag: ``zstd`` or ``none``
+tick_timeout_s     5           lockstep: max wall time waiting for one tick's inputs [s]
+ready_timeout_s    10          max wall time waiting for the nodes' ready signals [s]
+policy             ""          same as the request's ``policy`` field (which wins)
+=================  ==========  =======================================================
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+from typing import Any
+
+from sa_qd_assist.policies.registry import POLICY_NAMES
+from sa_qd_worker.ros.bag import COMPRESSIONS
+from sa_qd_worker.sim.episode import DEFAULT_RATE_HZ, SIM_MODES
+
+__all__ = ["ASSIST_CHOICES", "EvaluationOptions", "parse_options", "resolve_policy"]
+
+#: What a worker can run: one of the policies in its own assistance node, or ``external``.
+ASSIST_CHOICES: tuple[str, ...] = (*POLICY_NAMES, "external")
+
+
+@dataclass(frozen=True)
+class EvaluationOptions:
+    """Validated options (see the module table)."""
+
+    rate_hz: float = DEFAULT_RATE_HZ
+    sim: str = "kinematic"
+    record: bool = True
+    compression: str = "zstd"
+    tick_timeout_s: float = 5.0
+    ready_timeout_s: float = 10.0
+    policy: str = ""
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dict of every option."""
+        return {k: getattr(self, k) for k in self.__dataclass_fields__}
+
+
+def _positive(d: dict[str, Any], key: str, lo: float = 0.0, hi: float = math.inf, *, lo_open: bool = True) -> None:
+    if key not in d:
+        return
+    v = d[key]
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+        raise ValueError(f"options_json.{key}: expected a number, got {v!r}")
+    if v > hi or v < lo or (lo_open and v == lo):
+        raise ValueError(f"options_json.{key}: {v:g} outside {'(' if lo_open else '['}{lo:g}, {hi:g}]")
+    d[key] = float(v)
+
+
+def parse_options(text: str) -> EvaluationOptions:
+    """Parse and validate ``options_json``.
+
+    Raises:
+        ValueError: not a JSON object, an unknown key, or a bad value (the message names
+            the key as ``options_json.<key>``).
+    """
+    if not text.strip():
+        return EvaluationOptions()
+    try:
+        d = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"options_json: invalid JSON: {exc}") from exc
+    if not isinstance(d, dict):
+        raise ValueError(f"options_json: expected a JSON object, got {type(d).__name__}")
+    known = EvaluationOptions.__dataclass_fields__
+    unknown = sorted(k for k in d if k not in known)
+    if unknown:
+        raise ValueError(f"options_json: unknown key(s) {', '.join(unknown)}; allowed: {', '.join(known)}")
+    if d.get("rate_hz") is None:
+        d.pop("rate_hz", None)
+    _positive(d, "rate_hz", 1.0, 1000.0, lo_open=False)
+    _positive(d, "tick_timeout_s")
+    _positive(d, "ready_timeout_s")
+    if "sim" in d and d["sim"] not in SIM_MODES:
+        raise ValueError(f"options_json.sim: expected one of {', '.join(SIM_MODES)}, got {d['sim']!r}")
+    if "record" in d and not isinstance(d["record"], bool):
+        raise ValueError(f"options_json.record: expected true or false, got {d['record']!r}")
+    if "compression" in d and d["compression"] not in COMPRESSIONS:
+        raise ValueError(f"options_json.compression: expected one of {', '.join(COMPRESSIONS)}, "
+                         f"got {d['compression']!r}")
+    if "policy" in d and not isinstance(d["policy"], str):
+        raise ValueError(f"options_json.policy: expected a string, got {d['policy']!r}")
+    return EvaluationOptions(**d)
+
+
+def resolve_policy(requested: str, *, worker_assist: str) -> str:
+    """The policy a request runs with on a worker started with ``--assist worker_assist``.
+
+    Args:
+        requested: the request's policy (``""`` = the worker's default).
+        worker_assist: one of :data:`ASSIST_CHOICES`.
+    Raises:
+        ValueError: an unknown policy, ``external`` on a worker with its own assistance
+            node, or a named policy on an ``external`` worker.
+    """
+    if not requested:
+        return worker_assist
+    if requested not in ASSIST_CHOICES:
+        raise ValueError(f"policy: expected one of {', '.join(ASSIST_CHOICES)} (or '' for the "
+                         f"worker default {worker_assist!r}), got {requested!r}")
+    if worker_assist == "external" and requested != "external":
+        raise ValueError(f"policy: this worker drives an external assistance node (--assist external); "
+                         f"request 'external' or '', got {requested!r}")
+    if worker_assist != "external" and requested == "external":
+        raise ValueError("policy: 'external' needs a worker started with --assist external; this one runs "
+                         f"its own assistance node (default {worker_assist!r})")
+    return requested

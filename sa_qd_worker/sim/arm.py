@@ -1,0 +1,667 @@
+"""Kinova JACO2 6-DOF arm (j2s6s200) in PyBullet, driven by Cartesian velocity commands.
+
+World (one ``pybullet.DIRECT`` connection per :class:`JacoArm`; PyBullet world = the robot
+**base frame** of :mod:`sa_qd_assist.core.frame`): a table (box, top at z = 0), the robot base at
+the origin on it, a pool of 3 bottles (cylinders of ``frame.BOTTLE_RADIUS`` x
+``frame.BOTTLE_HEIGHT``) standing on the goal positions (unused ones parked far away), and
+a probe sphere at the obstacle's centre (see :meth:`JacoArm.obstacle_contact`). The table,
+the bottles and the probe are *scenery*: collision group and mask 0, so they never block or
+push the arm (PyBullet's ``getClosestPoints`` ignores the masks, so contacts can still be
+queried). The arm has no self-collision. With nothing colliding, the kinematic and dynamic
+modes move the arm the same way.
+
+End effector = ``j2s6s200_grasp_point``, a fixed link of the shipped URDF: on the hand
+axis, 0.14 m from the ``j2s6s200_link_6`` origin, i.e. 0.02 m behind the upstream
+``j2s6s200_end_effector`` (fingertip level) in the middle of the distal finger pads. Its
+frame: z along the approach direction, y along the finger (closing) axis, so
+``frame.EE_QUAT_XYZW`` (z -> base +X, y -> base +Y) is the gripper pointing forward,
+horizontal, with the fingers closing horizontally.
+
+Control (:meth:`JacoArm.step`): a reference pose integrates the commanded twist (position
+by ``v dt``, orientation by ``exp(w dt)``); each control tick computes
+
+    xdot = [v + POSITION_GAIN (p_ref - p), w + ORIENTATION_GAIN rotvec(R_ref R^T)]
+    qdot = J^T (J J^T + DLS_DAMPING^2 I)^-1 xdot
+
+scaled down uniformly so that ``max |qdot_i| / limit_i <= VELOCITY_LIMIT_FRACTION``, and
+holds ``qdot`` for the period (zero-order hold, as a real velocity interface does). The
+reference never leads the arm by more than ``MAX_POSITION_ERROR`` / ``MAX_ORIENTATION_ERROR``
+(anti-windup when the velocity limits bind).
+
+* ``mode="kinematic"``: ``q += qdot dt`` once per control tick (exact for a held ``qdot``,
+  so physics substeps would change nothing; revolute joints clamped to their limits) and
+  ``resetJointStatesMultiDof``; no ``stepSimulation``. Re-evaluating the Jacobian at every
+  240 Hz substep instead was measured (scripts/bench_arm.py) to cut the max tracking error
+  only from 0.026 to 0.018 mm (40 Hz control) at 6x the cost, so it is not done.
+* ``mode="dynamic"``: gravity on, ``VELOCITY_CONTROL`` motors with the URDF efforts
+  (40, 80, 40, 20, 20, 20 N m) as maximum forces, ``round(dt * physics_hz)``
+  ``stepSimulation`` calls of ``1 / physics_hz`` s; default solver iterations.
+
+Determinism: no randomness; :meth:`JacoArm.reset` restores the state saved once after
+placing the arm at its start pose (``saveState``/``restoreState`` with
+``deterministicOverlappingPairs=1``), so the same reset + step calls give bit-identical
+poses within a process, across processes, and after any other episodes.
+"""
+
+from __future__ import annotations
+
+import math
+import xml.etree.ElementTree as ET
+from pathlib import Path
+from types import TracebackType
+from typing import Any
+
+import numpy as np
+import pybullet
+
+from sa_qd_assist.core import frame
+
+__all__ = [
+    "ASSET_DIR",
+    "DLS_DAMPING",
+    "EE_LINK_NAME",
+    "HULL_MARGIN",
+    "JOINT_NAMES",
+    "MAX_GOALS",
+    "MODES",
+    "ORIENTATION_GAIN",
+    "POSITION_GAIN",
+    "START_SEED",
+    "URDF_PATH",
+    "VELOCITY_LIMIT_FRACTION",
+    "JacoArm",
+]
+
+#: Simulation modes.
+MODES: tuple[str, ...] = ("kinematic", "dynamic")
+#: The shipped light description (see its README.md).
+ASSET_DIR: Path = Path(__file__).resolve().parents[1] / "assets" / "j2s6s200"
+URDF_PATH: Path = ASSET_DIR / "j2s6s200.urdf"
+#: Actuated joints, base to wrist.
+JOINT_NAMES: tuple[str, ...] = tuple(f"j2s6s200_joint_{i}" for i in range(1, 7))
+#: The end-effector (grasp point) link.
+EE_LINK_NAME: str = "j2s6s200_grasp_point"
+#: JACO2 joint speed limits [rad/s] used if the URDF gives none: 36 deg/s (1-3), 48 deg/s (4-6).
+DEFAULT_VELOCITY_LIMITS: tuple[float, ...] = tuple(
+    math.radians(d) for d in (36, 36, 36, 48, 48, 48)
+)
+#: Commanded joint speeds are scaled so that max |qdot_i| / limit_i <= this.
+VELOCITY_LIMIT_FRACTION: float = 0.95
+#: Feedback gains on the integrated reference [1/s].
+POSITION_GAIN: float = 10.0
+ORIENTATION_GAIN: float = 10.0
+#: Damping of the least-squares Jacobian pseudo-inverse (units of J: m/rad and rad/rad).
+DLS_DAMPING: float = 0.01
+#: The reference is kept within this distance [m] / angle [rad] of the arm (anti-windup).
+MAX_POSITION_ERROR: float = 0.02
+MAX_ORIENTATION_ERROR: float = 0.2
+#: Seed of the start-pose IK: the elbow-up branch (upper arm forward at shoulder height,
+#: forearm folded back down, hand forward; fingers closing horizontally). Refined at
+#: construction to ``frame.start_position()`` / ``frame.EE_QUAT_XYZW``.
+START_SEED: tuple[float, ...] = (1.527, 1.770, 5.512, 3.089, 0.971, -0.030)
+#: Gravity [m/s^2] (dynamic mode).
+GRAVITY: float = -9.81
+#: Table: box [m], top at z = 0, under the robot base and the goal region.
+TABLE_HALF_EXTENTS: tuple[float, float, float] = (0.6, 0.6, 0.025)
+TABLE_CENTER: tuple[float, float, float] = (0.45, 0.0, -0.025)
+#: Where unused bottles (and nothing else) wait: far from everything [m].
+PARK_POSITIONS: tuple[tuple[float, float, float], ...] = (
+    (50.0, 0.0, -50.0),
+    (52.0, 0.0, -50.0),
+    (54.0, 0.0, -50.0),
+)
+#: Number of bottle bodies.
+MAX_GOALS: int = 3
+#: Radius [m] of the probe sphere standing for the obstacle, and where it waits without one.
+PROBE_RADIUS: float = 0.001
+PROBE_PARK: tuple[float, float, float] = (60.0, 0.0, -50.0)
+#: Collision margin [m] PyBullet gives the URDF's convex hulls (measured in tests/sim/test_arm.py).
+HULL_MARGIN: float = 0.001
+
+_IDENTITY_QUAT = (0.0, 0.0, 0.0, 1.0)
+
+
+# ----------------------------------------------------------------------------- quaternions
+def _quat_mul(a: tuple[float, ...], b: tuple[float, ...]) -> tuple[float, float, float, float]:
+    """Hamilton product a * b of xyzw quaternions."""
+    ax, ay, az, aw = a
+    bx, by, bz, bw = b
+    return (
+        aw * bx + ax * bw + ay * bz - az * by,
+        aw * by - ax * bz + ay * bw + az * bx,
+        aw * bz + ax * by - ay * bx + az * bw,
+        aw * bw - ax * bx - ay * by - az * bz,
+    )
+
+
+def _quat_error(
+    target: tuple[float, ...], current: tuple[float, ...]
+) -> tuple[float, float, float]:
+    """Rotation vector [rad] (base frame) of target * conj(current): rotates current onto target."""
+    x, y, z, w = _quat_mul(target, (-current[0], -current[1], -current[2], current[3]))
+    if w < 0.0:
+        x, y, z, w = -x, -y, -z, -w
+    s = math.sqrt(x * x + y * y + z * z)
+    if s < 1e-12:
+        return (2.0 * x, 2.0 * y, 2.0 * z)
+    k = 2.0 * math.atan2(s, w) / s
+    return (k * x, k * y, k * z)
+
+
+def _quat_exp(wx: float, wy: float, wz: float) -> tuple[float, float, float, float]:
+    """Unit quaternion of the rotation vector (wx, wy, wz) [rad]."""
+    angle = math.sqrt(wx * wx + wy * wy + wz * wz)
+    if angle < 1e-12:
+        return (0.5 * wx, 0.5 * wy, 0.5 * wz, 1.0)
+    s = math.sin(0.5 * angle) / angle
+    return (s * wx, s * wy, s * wz, math.cos(0.5 * angle))
+
+
+def _quat_normalized(q: tuple[float, ...]) -> tuple[float, float, float, float]:
+    n = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
+    return (q[0] / n, q[1] / n, q[2] / n, q[3] / n)
+
+
+# ----------------------------------------------------------------------------- the arm
+class JacoArm:
+    """The JACO2 arm on a table with bottles and an optional obstacle, one PyBullet client.
+
+    Args:
+        mode: ``"kinematic"`` (joint velocities integrated and set, no dynamics) or
+            ``"dynamic"`` (velocity motors, gravity, ``stepSimulation``).
+        physics_hz: physics rate [Hz] (dynamic mode: ``round(dt * physics_hz)`` substeps
+            per control period), >= 1.
+    Raises:
+        ValueError: unknown ``mode`` or bad ``physics_hz``.
+        RuntimeError: the start pose could not be solved.
+
+    Usage::
+
+        with JacoArm(mode="kinematic") as arm:
+            arm.reset(scene)
+            arm.step(np.array([0.05, 0, 0, 0, 0, 0]), 1 / 40)
+            pos, quat = arm.ee_pose()
+    """
+
+    def __init__(self, *, mode: str = "kinematic", physics_hz: int = 240) -> None:
+        if mode not in MODES:
+            raise ValueError(f"mode: expected one of {', '.join(MODES)}, got {mode!r}")
+        if (
+            isinstance(physics_hz, bool)
+            or not isinstance(physics_hz, (int, np.integer))
+            or physics_hz < 1
+        ):
+            raise ValueError(f"physics_hz: expected an int >= 1, got {physics_hz!r}")
+        self._mode = mode
+        self._physics_hz = int(physics_hz)
+        self._cid: int | None = None
+        cid = pybullet.connect(pybullet.DIRECT)
+        if cid < 0:
+            raise RuntimeError("pybullet.connect(DIRECT) failed")
+        self._cid = cid
+        try:
+            self._build_world()
+        except BaseException:
+            self.close()
+            raise
+
+    # ------------------------------------------------------------------ construction
+    def _build_world(self) -> None:
+        cid = self._cid
+        pybullet.setPhysicsEngineParameter(deterministicOverlappingPairs=1, physicsClientId=cid)
+        pybullet.setTimeStep(1.0 / self._physics_hz, physicsClientId=cid)
+        pybullet.setGravity(
+            0.0, 0.0, GRAVITY if self._mode == "dynamic" else 0.0, physicsClientId=cid
+        )
+
+        table_shape = pybullet.createCollisionShape(
+            pybullet.GEOM_BOX, halfExtents=TABLE_HALF_EXTENTS, physicsClientId=cid
+        )
+        self._table = pybullet.createMultiBody(
+            0.0, table_shape, basePosition=TABLE_CENTER, physicsClientId=cid
+        )
+        self._make_scenery(self._table)
+
+        self._robot = pybullet.loadURDF(
+            str(URDF_PATH),
+            basePosition=(0.0, 0.0, 0.0),
+            useFixedBase=True,
+            flags=pybullet.URDF_USE_INERTIA_FROM_FILE,
+            physicsClientId=cid,
+        )
+        infos = [
+            pybullet.getJointInfo(self._robot, j, physicsClientId=cid)
+            for j in range(pybullet.getNumJoints(self._robot, physicsClientId=cid))
+        ]
+        by_joint = {info[1].decode(): info for info in infos}
+        by_link = {info[12].decode(): info[0] for info in infos}
+        missing = [n for n in JOINT_NAMES if n not in by_joint] + (
+            [] if EE_LINK_NAME in by_link else [EE_LINK_NAME]
+        )
+        if missing:
+            raise RuntimeError(f"{URDF_PATH}: expected joints/links {missing} to exist")
+        self._joints = [int(by_joint[n][0]) for n in JOINT_NAMES]
+        self._ee_link = int(by_link[EE_LINK_NAME])
+        lower = np.array([by_joint[n][8] for n in JOINT_NAMES], dtype=np.float64)
+        upper = np.array([by_joint[n][9] for n in JOINT_NAMES], dtype=np.float64)
+        # PyBullet reports the +-2 pi <limit> of URDF "continuous" joints but does not
+        # enforce it; only "revolute" joints are limited (in both modes).
+        urdf_types = {
+            j.get("name"): j.get("type") for j in ET.parse(URDF_PATH).getroot().iter("joint")
+        }
+        self._limited = np.array(
+            [
+                urdf_types[n] == "revolute" and lo < up
+                for n, lo, up in zip(JOINT_NAMES, lower, upper, strict=True)
+            ]
+        )
+        self._lower = np.where(self._limited, lower, -np.inf)
+        self._upper = np.where(self._limited, upper, np.inf)
+        vlim = np.array([by_joint[n][11] for n in JOINT_NAMES], dtype=np.float64)
+        self._vlim = np.where(vlim > 0.0, vlim, np.array(DEFAULT_VELOCITY_LIMITS))
+        self._forces = [float(by_joint[n][10]) for n in JOINT_NAMES]
+        self._limited_idx = [i for i in range(6) if self._limited[i]]
+        self._lower_l = self._lower.tolist()
+        self._upper_l = self._upper.tolist()
+        self._inv_vlim = (1.0 / self._vlim).tolist()
+        self._damping = (DLS_DAMPING * DLS_DAMPING) * np.eye(6)
+        self._zeros6 = [0.0] * 6
+        # Default PyBullet velocity motors off in both modes; dynamic mode sets its own.
+        pybullet.setJointMotorControlArray(
+            self._robot,
+            self._joints,
+            pybullet.VELOCITY_CONTROL,
+            targetVelocities=[0.0] * 6,
+            forces=[0.0] * 6,
+            physicsClientId=cid,
+        )
+
+        bottle_shape = pybullet.createCollisionShape(
+            pybullet.GEOM_CYLINDER,
+            radius=frame.BOTTLE_RADIUS,
+            height=frame.BOTTLE_HEIGHT,
+            physicsClientId=cid,
+        )
+        self._bottles = []
+        for park in PARK_POSITIONS[:MAX_GOALS]:
+            body = pybullet.createMultiBody(
+                0.0, bottle_shape, basePosition=park, physicsClientId=cid
+            )
+            self._make_scenery(body)
+            self._bottles.append(body)
+        # The obstacle is represented by a small probe sphere at its centre (see
+        # obstacle_contact): one body for any radius, part of the saved state, only moved.
+        probe_shape = pybullet.createCollisionShape(
+            pybullet.GEOM_SPHERE, radius=PROBE_RADIUS, physicsClientId=cid
+        )
+        self._probe = pybullet.createMultiBody(
+            0.0, probe_shape, basePosition=PROBE_PARK, physicsClientId=cid
+        )
+        self._make_scenery(self._probe)
+        self._obstacle_center: tuple[float, float, float] | None = None
+        self._obstacle_radius = 0.0
+        self._contact_distance = 0.0
+
+        self._q_start = self._solve_start_pose()
+        self._set_joint_state(self._q_start, np.zeros(6))
+        if self._mode == "dynamic":
+            self._set_motors(np.zeros(6))
+        self._saved_state = pybullet.saveState(physicsClientId=cid)
+        self._restore()
+
+    def _make_scenery(self, body: int) -> None:
+        """Collision group/mask 0: the body never collides (queries still work)."""
+        pybullet.setCollisionFilterGroupMask(body, -1, 0, 0, physicsClientId=self._cid)
+
+    def _solve_start_pose(self) -> np.ndarray:
+        """Joint angles (6,) [rad] putting the grasp point at the start pose (from START_SEED).
+
+        Damped Newton iterations on the pose error (position and rotation vector), steps
+        limited to 0.2 rad; revolute joints wrapped into their limits by 2 pi.
+        """
+        target_p = frame.start_position()
+        target_q = tuple(float(v) for v in frame.EE_QUAT_XYZW)
+        q = np.array(START_SEED, dtype=np.float64)
+        err = math.inf
+        for _ in range(500):
+            self._set_joint_state(q, np.zeros(6))
+            pos, quat = self._ee_link_pose()
+            e = np.concatenate([target_p - pos, _quat_error(target_q, quat)])
+            err = float(np.linalg.norm(e))
+            if err < 1e-12:
+                break
+            jac = self._jacobian(q)
+            dq = jac.T @ np.linalg.solve(jac @ jac.T + 1e-8 * np.eye(6), e)
+            q = q + dq * min(1.0, 0.2 / float(np.max(np.abs(dq))))
+        q = np.where(self._limited & (q < self._lower), q + 2 * np.pi, q)
+        q = np.where(self._limited & (q > self._upper), q - 2 * np.pi, q)
+        q = np.where(self._limited, q, np.remainder(q + np.pi, 2 * np.pi) - np.pi)
+        self._set_joint_state(q, np.zeros(6))
+        pos, quat = self._ee_link_pose()
+        perr = float(np.linalg.norm(pos - target_p))
+        aerr = float(np.linalg.norm(_quat_error(target_q, quat)))
+        if perr > 1e-6 or aerr > 1e-6 or np.any(q < self._lower) or np.any(q > self._upper):
+            raise RuntimeError(
+                "start pose: expected an IK solution within 1e-6 m/rad and joint limits, got "
+                f"position error {perr:.3g} m, angle error {aerr:.3g} rad, q = {q.tolist()}"
+            )
+        return q
+
+    # ------------------------------------------------------------------ low level
+    # Per-tick state is kept in Python floats (lists/tuples): on 3- and 6-vectors that is
+    # several times faster than numpy, and step() runs ~10^3 times per episode.
+    def _set_joint_state(self, q: Any, qd: Any) -> None:
+        pybullet.resetJointStatesMultiDof(
+            self._robot,
+            self._joints,
+            [[float(v)] for v in q],
+            [[float(v)] for v in qd],
+            physicsClientId=self._cid,
+        )
+
+    def _set_motors(self, qd: Any) -> None:
+        pybullet.setJointMotorControlArray(
+            self._robot,
+            self._joints,
+            pybullet.VELOCITY_CONTROL,
+            targetVelocities=[float(v) for v in qd],
+            forces=self._forces,
+            physicsClientId=self._cid,
+        )
+
+    def _ee_link_pose(self) -> tuple[np.ndarray, tuple[float, float, float, float]]:
+        """Grasp-point position (3,) [m] and xyzw quaternion from the current joint state.
+
+        Uses the link's COM frame (entries 0, 1 of getLinkState), which coincides with the
+        link frame here and is returned in full double precision (entries 4, 5 are not).
+        """
+        state = pybullet.getLinkState(
+            self._robot, self._ee_link, computeForwardKinematics=1, physicsClientId=self._cid
+        )
+        return np.array(state[0], dtype=np.float64), tuple(state[1])
+
+    def _jacobian(self, q: Any) -> np.ndarray:
+        """(6, 6) geometric Jacobian [linear; angular] of the grasp point at ``q``, base frame."""
+        lin, ang = pybullet.calculateJacobian(
+            self._robot,
+            self._ee_link,
+            (0.0, 0.0, 0.0),
+            [float(v) for v in q],
+            self._zeros6,
+            self._zeros6,
+            physicsClientId=self._cid,
+        )
+        return np.array(lin + ang, dtype=np.float64)
+
+    def _update_pose(self) -> None:
+        state = pybullet.getLinkState(
+            self._robot, self._ee_link, computeForwardKinematics=1, physicsClientId=self._cid
+        )
+        self._pos = state[0]
+        self._quat = state[1]
+
+    def _restore(self) -> None:
+        """Back to the saved start state; reference = start pose."""
+        pybullet.restoreState(stateId=self._saved_state, physicsClientId=self._cid)
+        if self._mode == "dynamic":
+            self._set_motors(self._zeros6)
+        self._q = self._q_start.tolist()
+        self._qd = [0.0] * 6
+        self._update_pose()
+        self._p_ref = self._pos
+        self._q_ref = self._quat
+
+    def _check_open(self) -> None:
+        if self._cid is None:
+            raise RuntimeError("JacoArm used after close()")
+
+    # ------------------------------------------------------------------ public API
+    @property
+    def mode(self) -> str:
+        """``"kinematic"`` or ``"dynamic"``."""
+        return self._mode
+
+    @property
+    def physics_hz(self) -> int:
+        """Physics rate [Hz]."""
+        return self._physics_hz
+
+    @property
+    def client_id(self) -> int:
+        """The PyBullet physics client id of this arm."""
+        self._check_open()
+        return self._cid  # type: ignore[return-value]
+
+    @property
+    def robot_id(self) -> int:
+        """PyBullet body id of the robot."""
+        return self._robot
+
+    @property
+    def joint_names(self) -> tuple[str, ...]:
+        """Names of the 6 actuated joints, base to wrist."""
+        return JOINT_NAMES
+
+    @property
+    def start_joint_positions(self) -> np.ndarray:
+        """(6,) joint angles [rad] of the start pose (a copy)."""
+        return self._q_start.copy()
+
+    @property
+    def velocity_limits(self) -> np.ndarray:
+        """(6,) joint speed limits [rad/s]; commands use <= VELOCITY_LIMIT_FRACTION of them."""
+        return self._vlim.copy()
+
+    @property
+    def joint_limits(self) -> tuple[np.ndarray, np.ndarray]:
+        """(lower (6,), upper (6,)) joint angle limits [rad]; +-inf for continuous joints."""
+        return self._lower.copy(), self._upper.copy()
+
+    def reset(self, scene: Any) -> None:
+        """Start an episode: robot back to the start pose, bottles and obstacle placed.
+
+        Args:
+            scene: a :class:`sa_qd_assist.core.scene.Scene` (duck-typed): ``goals`` (1..3 objects
+                with ``position`` (3,) = bottle base on the table [m], base frame),
+                ``obstacle_center`` ((3,) sphere centre [m] or None), ``obstacle_radius`` [m].
+        Raises:
+            ValueError: more than 3 goals, bad shapes, or a non-positive obstacle radius.
+            RuntimeError: after close().
+        """
+        self._check_open()
+        goals = tuple(scene.goals)
+        if len(goals) > MAX_GOALS:
+            raise ValueError(f"scene.goals: expected at most {MAX_GOALS} goals, got {len(goals)}")
+        bottle_pos = []
+        for i, goal in enumerate(goals):
+            p = np.asarray(goal.position, dtype=np.float64)
+            if p.shape != (3,) or not np.all(np.isfinite(p)):
+                raise ValueError(
+                    f"scene.goals[{i}].position: expected a finite (3,) array, got {p!r}"
+                )
+            bottle_pos.append((float(p[0]), float(p[1]), float(p[2]) + 0.5 * frame.BOTTLE_HEIGHT))
+        center = getattr(scene, "obstacle_center", None)
+        radius = 0.0
+        if center is not None:
+            c = np.asarray(center, dtype=np.float64)
+            if c.shape != (3,) or not np.all(np.isfinite(c)):
+                raise ValueError(
+                    f"scene.obstacle_center: expected a finite (3,) array or None, got {c!r}"
+                )
+            radius = float(scene.obstacle_radius)
+            if not (math.isfinite(radius) and radius > 0.0):
+                raise ValueError(
+                    f"scene.obstacle_radius: expected a finite value > 0, got {radius}"
+                )
+            center = (float(c[0]), float(c[1]), float(c[2]))
+
+        self._restore()
+        for k, body in enumerate(self._bottles):
+            pos = bottle_pos[k] if k < len(bottle_pos) else PARK_POSITIONS[k]
+            pybullet.resetBasePositionAndOrientation(
+                body, pos, _IDENTITY_QUAT, physicsClientId=self._cid
+            )
+        self._obstacle_center = center
+        self._obstacle_radius = radius
+        self._contact_distance = self._obstacle_radius - PROBE_RADIUS - HULL_MARGIN
+        pybullet.resetBasePositionAndOrientation(
+            self._probe,
+            center if center is not None else PROBE_PARK,
+            _IDENTITY_QUAT,
+            physicsClientId=self._cid,
+        )
+
+    def step(self, twist: np.ndarray, dt: float) -> None:
+        """Track a Cartesian velocity command of the grasp point for one control period.
+
+        Args:
+            twist: (6,) [vx, vy, vz [m/s], wx, wy, wz [rad/s]], base frame; the angular part
+                is normally zero (orientation held at the reference).
+            dt: control period [s], with ``round(dt * physics_hz) >= 1``.
+        Raises:
+            ValueError: ``twist`` not a finite (6,) array or bad ``dt``.
+            RuntimeError: after close().
+        """
+        self._check_open()
+        tw = np.asarray(twist, dtype=np.float64)
+        tl = tw.tolist()
+        if tw.shape != (6,) or not all(map(math.isfinite, tl)):
+            raise ValueError(f"twist: expected a finite (6,) array, got {twist!r}")
+        if not (isinstance(dt, (int, float, np.floating)) and math.isfinite(dt) and dt > 0.0):
+            raise ValueError(f"dt: expected a finite period > 0 [s], got {dt!r}")
+        n_sub = round(dt * self._physics_hz)
+        if n_sub < 1:
+            raise ValueError(
+                f"dt: expected >= 0.5 / physics_hz = {0.5 / self._physics_hz:g} s, got {dt!r}"
+            )
+        dt = float(dt)
+        vx, vy, vz, wx, wy, wz = tl
+
+        qdot = self._control(vx, vy, vz, wx, wy, wz)
+        if self._mode == "kinematic":
+            q = [a + b * dt for a, b in zip(self._q, qdot, strict=True)]
+            for i in self._limited_idx:  # revolute joints stop at their limits
+                if q[i] < self._lower_l[i]:
+                    q[i], qdot[i] = self._lower_l[i], 0.0
+                elif q[i] > self._upper_l[i]:
+                    q[i], qdot[i] = self._upper_l[i], 0.0
+            self._q, self._qd = q, qdot
+            self._set_joint_state(q, qdot)
+        else:
+            self._set_motors(qdot)
+            for _ in range(n_sub):
+                pybullet.stepSimulation(physicsClientId=self._cid)
+            states = pybullet.getJointStates(self._robot, self._joints, physicsClientId=self._cid)
+            self._q = [st[0] for st in states]
+            self._qd = [st[1] for st in states]
+        self._update_pose()
+
+        # Integrate the reference over the period.
+        rx, ry, rz = self._p_ref
+        self._p_ref = (rx + vx * dt, ry + vy * dt, rz + vz * dt)
+        if wx != 0.0 or wy != 0.0 or wz != 0.0:
+            self._q_ref = _quat_normalized(
+                _quat_mul(_quat_exp(wx * dt, wy * dt, wz * dt), self._q_ref)
+            )
+
+    def _control(
+        self, vx: float, vy: float, vz: float, wx: float, wy: float, wz: float
+    ) -> list[float]:
+        """Joint velocities (6,) [rad/s] for the commanded twist from the current state."""
+        px, py, pz = self._pos
+        rx, ry, rz = self._p_ref
+        ex, ey, ez = rx - px, ry - py, rz - pz
+        n = math.sqrt(ex * ex + ey * ey + ez * ez)
+        if n > MAX_POSITION_ERROR:  # anti-windup: pull the reference back towards the arm
+            k = MAX_POSITION_ERROR / n
+            ex, ey, ez = ex * k, ey * k, ez * k
+            self._p_ref = (px + ex, py + ey, pz + ez)
+        ox, oy, oz = _quat_error(self._q_ref, self._quat)
+        n = math.sqrt(ox * ox + oy * oy + oz * oz)
+        if n > MAX_ORIENTATION_ERROR:
+            k = MAX_ORIENTATION_ERROR / n
+            ox, oy, oz = ox * k, oy * k, oz * k
+            self._q_ref = _quat_normalized(_quat_mul(_quat_exp(ox, oy, oz), self._quat))
+        kp, ko = POSITION_GAIN, ORIENTATION_GAIN
+        xdot = np.array(
+            [vx + kp * ex, vy + kp * ey, vz + kp * ez, wx + ko * ox, wy + ko * oy, wz + ko * oz]
+        )
+        jac = self._jacobian(self._q)
+        qdot = (jac.T @ np.linalg.solve(jac @ jac.T + self._damping, xdot)).tolist()
+        ratio = max(abs(a) * b for a, b in zip(qdot, self._inv_vlim, strict=True))
+        if ratio > VELOCITY_LIMIT_FRACTION:
+            k = VELOCITY_LIMIT_FRACTION / ratio
+            qdot = [a * k for a in qdot]
+        return qdot
+
+    def ee_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        """Grasp-point pose, base frame: (position (3,) [m], xyzw quaternion (4,)), float64."""
+        self._check_open()
+        return np.array(self._pos, dtype=np.float64), np.array(self._quat, dtype=np.float64)
+
+    def reference_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        """The integrated reference being tracked: (position (3,) [m], xyzw quaternion (4,))."""
+        self._check_open()
+        return np.array(self._p_ref, dtype=np.float64), np.array(self._q_ref, dtype=np.float64)
+
+    def joint_state(self) -> tuple[np.ndarray, np.ndarray]:
+        """(q (6,) [rad], qd (6,) [rad/s]) of the actuated joints, float64 copies."""
+        self._check_open()
+        return np.array(self._q, dtype=np.float64), np.array(self._qd, dtype=np.float64)
+
+    def obstacle_contact(self, *, ee_only: bool = False) -> bool:
+        """True if the arm touches or penetrates the obstacle sphere (False without obstacle).
+
+        Contact = some link's collision hulls (fingers included) come within the obstacle
+        radius R of its centre, or the grasp point itself does (it lies between the open
+        fingers, outside every hull). The hull test is PyBullet ``getClosestPoints`` between
+        the robot and a probe sphere of ``PROBE_RADIUS`` at the centre with the threshold
+        ``R - PROBE_RADIUS - HULL_MARGIN`` (PyBullet reports hull distances less the hulls'
+        collision margin), i.e. exact for the convex hulls. Note the open fingertips stand
+        0.10 m either side of the hand axis, 2.5 cm ahead of the grasp point, so a sphere
+        passed closely is often touched by a finger first.
+
+        Args:
+            ee_only: test the grasp point only (the end effector as a point, as the
+                assistance policies model it).
+        """
+        self._check_open()
+        c = self._obstacle_center
+        if c is None:
+            return False
+        pos = self._pos
+        d2 = (pos[0] - c[0]) ** 2 + (pos[1] - c[1]) ** 2 + (pos[2] - c[2]) ** 2
+        if d2 <= self._obstacle_radius * self._obstacle_radius:
+            return True
+        if ee_only:
+            return False
+        return bool(
+            pybullet.getClosestPoints(
+                self._robot, self._probe, self._contact_distance, physicsClientId=self._cid
+            )
+        )
+
+    def close(self) -> None:
+        """Disconnect the PyBullet client (idempotent)."""
+        if self._cid is not None:
+            try:
+                pybullet.disconnect(physicsClientId=self._cid)
+            finally:
+                self._cid = None
+
+    def __del__(self) -> None:
+        try:
+            self.close()
+        except Exception:
+            pass
+
+    def __enter__(self) -> JacoArm:
+        return self
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        self.close()

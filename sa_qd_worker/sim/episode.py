@@ -1,0 +1,324 @@
+"""One evaluation: a scenario, an arm, a simulated human and an assistance policy.
+
+:class:`Episode` is the stepper shared by the in-process loop (:func:`run_episode`) and the
+ROS arm node: ``observe()`` gives what the arm publishes at a tick, ``advance(robot_twist)``
+applies the assistance command for one control period and checks termination. The human
+and the policy are called by whoever drives the stepper with the observation's float64
+values, so an evaluation over ROS topics makes exactly the same calls in the same order.
+
+Termination (reference thresholds): the end effector within ``REACH_DISTANCE`` and
+``REACH_ANGLE`` of any target pose of the human's goal; a contact with the obstacle; or the
+time limit (``TIME_LIMIT_S``, ``TIME_LIMIT_OBSTACLE_S`` with an obstacle).
+
+Assessment: time to completion [s] = sim time of the tick at which the goal was reached;
+the time limit when it was not reached (time-out or collision: the task was not completed).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from sa_qd_assist.core import measures as measures_mod
+from sa_qd_assist.core.scenario import Scenario, build_scene
+from sa_qd_assist.core.scene import Scene
+from sa_qd_assist.policies.registry import make_policy
+from sa_qd_worker.sim.rationality import rationality
+
+#: Default control rate [Hz] (see docs/rate.md for the measurement that chose it).
+DEFAULT_RATE_HZ: float = 40.0
+#: Episode time limits [s].
+TIME_LIMIT_S: float = 10.0
+TIME_LIMIT_OBSTACLE_S: float = 15.0
+#: Goal reached: within this distance [m] and angle [rad] of a target pose of the goal.
+REACH_DISTANCE: float = 0.01
+REACH_ANGLE: float = math.pi / 48
+#: A time-out whose final user command is below this speed [m/s] is classed as a stall.
+STALL_USER_SPEED: float = 0.005
+#: A time-out whose final command to the arm is below this speed [m/s] while the user still
+#: pushes is a deadlock: the assistance cancels the user's command (belief right or wrong).
+DEADLOCK_SPEED: float = 0.001
+
+#: Outcome classes of an episode (``EpisodeResult.outcome``):
+#: reached; collision; timeout-wrong-goal (the belief ends on another goal);
+#: timeout-stall (the simulated user stopped commanding: an artefact of the user model,
+#: not a finding); timeout-deadlock (the assistance cancels a user who still pushes);
+#: timeout (still moving when time ran out).
+OUTCOMES: tuple[str, ...] = ("reached", "collision", "timeout-wrong-goal", "timeout-stall",
+                             "timeout-deadlock", "timeout")
+
+SIM_MODES: tuple[str, ...] = ("kinematic", "dynamic")
+#: Collision = the end effector's grasp point inside the obstacle sphere (the paper's
+#: "the robot's end-effector has collided"; its potential field acts on that point too).
+#: The whole-arm check would count the open JACO fingers, which reach 0.10 m sideways
+#: and made every layout with the sphere on the straight path a collision.
+COLLISION_EE_ONLY: bool = True
+
+
+@dataclass(frozen=True)
+class Observation:
+    """What the arm publishes at one control tick.
+
+    Attributes:
+        tick: control tick index, from 0. t: sim time [s] = tick * dt.
+        ee_pos: (3,) end-effector position [m], base frame. ee_quat: (4,) xyzw.
+        q: (6,) joint angles [rad]. qd: (6,) joint velocities [rad/s].
+    """
+
+    tick: int
+    t: float
+    ee_pos: np.ndarray
+    ee_quat: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+
+
+@dataclass
+class EpisodeResult:
+    """The outcome of one episode (all plain values; ``to_dict`` is JSON-ready)."""
+
+    assessment: float
+    reached: bool
+    collided: bool
+    ticks: int
+    outcome: str
+    measures: dict[str, float]
+    clipped: list[str]
+    raw_measures: dict[str, float]
+    final_belief: list[float]
+    rate_hz: float
+    sim: str
+    trace: dict[str, list] | None = field(default=None, repr=False)
+
+    def to_dict(self) -> dict[str, Any]:
+        d = {
+            "assessment": self.assessment,
+            "reached": self.reached,
+            "collided": self.collided,
+            "ticks": self.ticks,
+            "outcome": self.outcome,
+            "measures": dict(self.measures),
+            "clipped": list(self.clipped),
+            "raw_measures": dict(self.raw_measures),
+            "final_belief": list(self.final_belief),
+            "rate_hz": self.rate_hz,
+            "sim": self.sim,
+        }
+        return d
+
+
+def _quat_angle(q1: np.ndarray, q2: np.ndarray) -> float:
+    """Angle [rad] of the rotation between two unit quaternions (xyzw)."""
+    dot = abs(float(np.dot(q1, q2)))
+    return 2.0 * math.acos(min(1.0, dot))
+
+
+def scenario_measures(scenario: Scenario, scene: Scene, collided: bool) -> dict[str, float]:
+    """Every measure defined for ``scenario`` (unclipped): goal_distance (>= 2 goals),
+    human_variation, rationality, collision, objects_x_distance (with an obstacle)."""
+    out: dict[str, float] = {}
+    if scenario.n_goals >= 2:
+        out["goal_distance"] = measures_mod.goal_distance(scenario)
+    out["human_variation"] = measures_mod.human_variation(scenario)
+    out["rationality"] = rationality(scenario, scene)
+    out["collision"] = measures_mod.collision(bool(collided))
+    if scenario.obstacle is not None:
+        out["objects_x_distance"] = measures_mod.objects_lateral_distance(scenario)
+    return out
+
+
+def clip_all(raw: dict[str, float]) -> tuple[dict[str, float], list[str]]:
+    """Clip each measure into its range; returns the clipped values and the clipped names."""
+    names = list(raw)
+    specs = measures_mod.measure_specs(names)
+    values, clipped = measures_mod.clip_measures([raw[n] for n in names], specs)
+    return {n: float(v) for n, v in zip(names, values, strict=True)}, clipped
+
+
+class Episode:
+    """The stepper of one evaluation.
+
+    Args:
+        scenario: the scenario (paper frame).
+        arm: a :class:`sa_qd_worker.sim.arm.JacoArm`; reset here for this scenario.
+        rate_hz: control rate [Hz], > 0; dt = 1 / rate_hz.
+        trace: keep a per-tick trace (positions, commands, beliefs).
+    """
+
+    def __init__(self, scenario: Scenario, *, arm: Any, rate_hz: float = DEFAULT_RATE_HZ,
+                 trace: bool = False) -> None:
+        if not (isinstance(rate_hz, (int, float)) and math.isfinite(rate_hz) and 1.0 <= rate_hz <= 1000.0):
+            raise ValueError(f"rate_hz: expected a number in [1, 1000] Hz, got {rate_hz!r}")
+        self.scenario = scenario
+        self.scene = build_scene(scenario)
+        self.arm = arm
+        self.rate_hz = float(rate_hz)
+        self.dt = 1.0 / self.rate_hz
+        self.time_limit_s = TIME_LIMIT_OBSTACLE_S if scenario.obstacle is not None else TIME_LIMIT_S
+        self.max_ticks = round(self.time_limit_s * self.rate_hz)
+        self.tick = 0
+        self.done = False
+        self.reached = False
+        self.collided = False
+        self._belief: np.ndarray | None = None
+        self._last_user: np.ndarray | None = None
+        self._last_robot: np.ndarray | None = None
+        self._goal = self.scene.goals[scenario.human_goal]
+        self._trace: dict[str, list] | None = None
+        if trace:
+            self._trace = {k: [] for k in ("t", "ee_pos", "user_twist", "robot_twist", "belief")}
+        arm.reset(self.scene)
+        self._check_reached()
+
+    def observe(self) -> Observation:
+        """The arm's state at the current tick."""
+        pos, quat = self.arm.ee_pose()
+        q, qd = self.arm.joint_state()
+        return Observation(self.tick, self.tick * self.dt, pos, quat, q, qd)
+
+    def _check_reached(self) -> None:
+        pos, quat = self.arm.ee_pose()
+        d = np.linalg.norm(self._goal.targets - pos[None, :], axis=1)
+        for k in range(self._goal.n_targets):
+            if d[k] <= REACH_DISTANCE and _quat_angle(quat, self._goal.target_quats[k]) <= REACH_ANGLE:
+                self.reached = True
+                self.done = True
+                return
+
+    def advance(self, robot_twist: np.ndarray, *, belief: np.ndarray | None = None,
+                user_twist: np.ndarray | None = None) -> bool:
+        """Apply ``robot_twist`` (6,) [m/s, rad/s] for one control period; returns ``done``.
+
+        Args:
+            belief: (n_goals,) the policy's belief at this tick (kept for the result).
+            user_twist: (6,) the human's command at this tick (kept for stall detection).
+        Raises:
+            RuntimeError: called after the episode ended.
+            ValueError: ``robot_twist`` not a finite (6,) array.
+        """
+        if self.done:
+            raise RuntimeError("advance() called after the episode ended")
+        twist = np.asarray(robot_twist, dtype=np.float64)
+        if twist.shape != (6,) or not np.all(np.isfinite(twist)):
+            raise ValueError(f"robot_twist: expected a finite (6,) array, got {twist!r}")
+        if belief is not None:
+            self._belief = np.array(belief, dtype=np.float64)
+        if user_twist is not None:
+            self._last_user = np.array(user_twist, dtype=np.float64)
+        self._last_robot = twist
+        if self._trace is not None:
+            pos, _ = self.arm.ee_pose()
+            self._trace["t"].append(self.tick * self.dt)
+            self._trace["ee_pos"].append(pos.tolist())
+            self._trace["user_twist"].append(None if user_twist is None else self._last_user.tolist())
+            self._trace["robot_twist"].append(twist.tolist())
+            self._trace["belief"].append(None if belief is None else self._belief.tolist())
+        self.arm.step(twist, self.dt)
+        self.tick += 1
+        if self.arm.obstacle_contact(ee_only=COLLISION_EE_ONLY):
+            self.collided = True
+            self.done = True
+        else:
+            self._check_reached()
+        if self.tick >= self.max_ticks:
+            self.done = True
+        return self.done
+
+    def _outcome(self) -> str:
+        if self.reached:
+            return "reached"
+        if self.collided:
+            return "collision"
+        if self._belief is not None and self.scenario.n_goals > 1 and \
+                int(np.argmax(self._belief)) != self.scenario.human_goal:
+            return "timeout-wrong-goal"
+        if self._last_user is not None and float(np.linalg.norm(self._last_user[:3])) < STALL_USER_SPEED:
+            return "timeout-stall"
+        if self._last_robot is not None and float(np.linalg.norm(self._last_robot[:3])) < DEADLOCK_SPEED:
+            return "timeout-deadlock"
+        return "timeout"
+
+    def result(self) -> EpisodeResult:
+        """The assessment and measures; call once ``done``."""
+        if not self.done:
+            raise RuntimeError("result() called before the episode ended")
+        assessment = self.tick * self.dt if self.reached else self.time_limit_s
+        raw = scenario_measures(self.scenario, self.scene, self.collided)
+        values, clipped = clip_all(raw)
+        if self._belief is None:
+            belief = [1.0 / self.scene.n_goals] * self.scene.n_goals
+        else:
+            belief = self._belief.tolist()
+        if self._trace is not None:
+            pos, _ = self.arm.ee_pose()
+            self._trace["final_ee_pos"] = [pos.tolist()]
+        return EpisodeResult(
+            assessment=float(assessment), reached=self.reached, collided=self.collided,
+            ticks=self.tick, outcome=self._outcome(), measures=values, clipped=clipped,
+            raw_measures=raw, final_belief=belief, rate_hz=self.rate_hz,
+            sim=getattr(self.arm, "mode", "kinematic"), trace=self._trace,
+        )
+
+
+_ARMS: dict[str, Any] = {}
+
+
+def shared_arm(sim: str = "kinematic") -> Any:
+    """One :class:`JacoArm` per simulation mode per process (a PyBullet connection each)."""
+    if sim not in SIM_MODES:
+        raise ValueError(f"sim: expected one of {', '.join(SIM_MODES)}, got {sim!r}")
+    if sim not in _ARMS:
+        from sa_qd_worker.sim.arm import JacoArm
+
+        _ARMS[sim] = JacoArm(mode=sim)
+    return _ARMS[sim]
+
+
+def run_episode(scenario: Scenario, policy_name: str, *, sim: str = "kinematic",
+                rate_hz: float = DEFAULT_RATE_HZ, arm: Any = None, trace: bool = False,
+                human: Any = None) -> EpisodeResult:
+    """Run one episode in this process (the in-process transport).
+
+    Args:
+        scenario: the scenario. policy_name: see :data:`sa_qd_assist.policies.registry.POLICY_NAMES`.
+        sim: 'kinematic' or 'dynamic' (ignored when ``arm`` is given).
+        rate_hz: control rate [Hz]. arm: an existing arm to reuse. trace: keep a trace.
+        human: an object with ``act(ee_pos) -> (6,)``; the simulated human by default.
+    """
+    from sa_qd_worker.sim.human_model import SimulatedHuman
+
+    policy = make_policy(policy_name)
+    ep = Episode(scenario, arm=arm if arm is not None else shared_arm(sim), rate_hz=rate_hz,
+                 trace=trace)
+    user = human if human is not None else SimulatedHuman(scenario, ep.scene)
+    policy.reset(ep.scene)
+    while not ep.done:
+        obs = ep.observe()
+        u = user.act(obs.ee_pos)
+        r = policy.act(obs.ee_pos, obs.ee_quat, u, ep.dt)
+        ep.advance(r, belief=policy.belief, user_twist=u)
+    res = ep.result()
+    if trace and res.trace is not None and hasattr(user, "waypoints"):
+        res.trace["waypoints"] = np.asarray(user.waypoints).tolist()
+    return res
+
+
+def evaluate_scenario(scenario_dict: dict[str, Any], options: dict[str, Any] | None = None) -> dict[str, Any]:
+    """Picklable entry point for process pools: scenario dict + options -> result dict.
+
+    Options: ``policy`` (default 'ho'), ``sim`` ('kinematic'), ``rate_hz`` (default rate).
+    Raises:
+        ScenarioError / ValueError: bad scenario or options.
+    """
+    opts = dict(options or {})
+    unknown = set(opts) - {"policy", "sim", "rate_hz", "record"}
+    if unknown:
+        raise ValueError(f"options: unknown key(s) {sorted(unknown)}; expected policy, sim, rate_hz")
+    scenario = Scenario.from_dict(scenario_dict)
+    rate = opts.get("rate_hz") or DEFAULT_RATE_HZ
+    res = run_episode(scenario, opts.get("policy") or "ho", sim=opts.get("sim") or "kinematic",
+                      rate_hz=float(rate))
+    return res.to_dict()

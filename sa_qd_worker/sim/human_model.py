@@ -1,0 +1,202 @@
+"""The paper's simulated user: a proportional controller towards disturbed waypoints.
+
+Waypoints (7,3), base frame [m]: ``w0`` = the end effector's start
+(``frame.start_position()``), ``w1..w5`` equidistant (by arc length) on the nominal path
+from the start to the goal target, each shifted laterally by its disturbance, and
+``w6`` = the goal target. The nominal path is the straight segment, or with an obstacle
+the shortest path wrapping around the (margin-inflated) sphere
+(:mod:`sa_qd_assist.policies.obstacle_path`). The goal target is the human goal's only target, or
+with several targets the one with the shortest (obstacle-aware) path from the start
+(ties -> the lowest index).
+
+Lateral shift: paper ``x`` is lateral, so a disturbance ``d`` adds ``+d`` to the paper
+``x`` of the waypoint, i.e. ``paper_to_base(d, 0) - paper_to_base(0, 0)`` = ``-d`` on base
+``Y``. Start, targets and obstacle centre share the height ``frame.TARGET_Z``, so all
+waypoints are at that height.
+
+Command (``act``), reference constants: ``u = 10 * (w - ee)`` with ``w`` the current
+waypoint, ``u_z = 0``, ``u`` clipped to norm 0.25, then ``* 0.2`` (user input scaling):
+at most 0.05 m/s. Rotation is zero. Output: (6,) twist ``[vx, vy, vz, wx, wy, wz]``
+[m/s, rad/s], base frame.
+
+Waypoint advance rule (before each command; see the prototype's pitfall: advancing only
+within 1 cm stalls, because near a waypoint the user's command is weaker than the
+robot's forward push and the end effector hovers past the waypoint): the current
+intermediate waypoint ``w_i`` is passed when
+
+* the end effector is within 2 cm of it, horizontally (the user cannot command height,
+  so a height gap never blocks the advance), or
+* the end effector is past it along the path: ``(ee - w_i) . s_i > 0``, with ``s_i`` the
+  horizontal unit direction of the segment ``w_{i-1} -> w_i`` arriving at it, i.e. the
+  end effector has crossed the line through ``w_i`` perpendicular to that segment (for
+  an undisturbed straight path: "past the waypoint along the start-to-target direction").
+
+  The arriving segment, not the nominal path's direction, is used on purpose: a lateral
+  disturbance has a component along the nominal path whenever the path is not purely
+  in depth (goals near the corners), and with the nominal direction such a waypoint
+  could count as passed before the end effector ever went near it. A zero-length
+  segment has no direction; then only the 2 cm rule applies.
+
+Several waypoints may be passed in one call. The final goal target is never skipped:
+once it is current the user keeps steering towards it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from sa_qd_assist.core import frame
+from sa_qd_assist.core.scenario import Scenario
+from sa_qd_assist.core.scene import Scene
+from sa_qd_assist.policies import obstacle_path
+
+__all__ = [
+    "ADVANCE_RADIUS",
+    "HUMAN_CLIP_NORM",
+    "HUMAN_GAIN",
+    "N_INTERMEDIATE",
+    "USER_TRANSLATION_SCALE",
+    "SimulatedHuman",
+    "select_target",
+]
+
+#: Proportional gain of the simulated user [1/s before scaling].
+HUMAN_GAIN: float = 10.0
+#: Norm at which the unscaled command is clipped.
+HUMAN_CLIP_NORM: float = 0.25
+#: User translation input scaling of the reference teleop handler.
+USER_TRANSLATION_SCALE: float = 0.2
+#: Horizontal distance within which a waypoint counts as reached [m].
+ADVANCE_RADIUS: float = 0.02
+#: Number of intermediate (disturbed) waypoints.
+N_INTERMEDIATE: int = 5
+
+
+def _path_length(a: np.ndarray, b: np.ndarray, scene: Scene) -> float:
+    if scene.obstacle_center is None:
+        return float(np.linalg.norm(b - a))
+    return obstacle_path.shortest_path_length(a, b, scene.obstacle_center, scene.obstacle_radius)
+
+
+def select_target(start: np.ndarray, scene: Scene, goal_index: int) -> np.ndarray:
+    """The target of goal ``goal_index`` with the shortest path from ``start``.
+
+    Args:
+        start (np.ndarray): (3,) start position [m], base frame.
+        scene: the scene (its obstacle, if any, is avoided).
+        goal_index: index of the goal.
+    Returns:
+        (3,) target position [m] (ties -> the lowest target index).
+    """
+    targets = scene.goals[goal_index].targets
+    lengths = [_path_length(np.asarray(start, dtype=np.float64), t, scene) for t in targets]
+    return targets[int(np.argmin(lengths))].copy()
+
+
+class SimulatedHuman:
+    """Deterministic simulated user following disturbed waypoints (see module doc).
+
+    Args:
+        scenario: gives the human goal index and the 5 disturbances [m].
+        scene: base-frame scene built from ``scenario`` (goal targets, obstacle).
+    Raises:
+        ValueError: the scene's number of goals differs from the scenario's.
+    """
+
+    def __init__(self, scenario: Scenario, scene: Scene) -> None:
+        if scene.n_goals != scenario.n_goals:
+            raise ValueError(
+                f"scene: expected {scenario.n_goals} goals (the scenario's), got {scene.n_goals}"
+            )
+        start = frame.start_position()
+        target = select_target(start, scene, scenario.human_goal)
+        fractions = np.arange(N_INTERMEDIATE + 2) / (N_INTERMEDIATE + 1)  # 0, 1/6, ..., 1
+        if scene.obstacle_center is None:
+            nominal = start + fractions[:, None] * (target - start)
+        else:
+            c, r = scene.obstacle_center, scene.obstacle_radius
+            nominal = obstacle_path.points_along_path(start, target, c, r, fractions)
+        nominal[0], nominal[-1] = start, target
+        # lateral shift: +d on paper x, through the (affine) frame map
+        lateral = frame.paper_to_base(1.0, 0.0, 0.0) - frame.paper_to_base(0.0, 0.0, 0.0)
+        waypoints = nominal.copy()
+        waypoints[1:-1] += np.asarray(scenario.disturbances)[:, None] * lateral[None, :]
+        # horizontal unit direction of the segment arriving at each waypoint (row 0 unused)
+        seg = np.zeros_like(waypoints)
+        seg[1:] = np.diff(waypoints, axis=0)
+        seg[:, 2] = 0.0
+        norms = np.linalg.norm(seg, axis=1, keepdims=True)
+        seg = np.divide(seg, norms, out=np.zeros_like(seg), where=norms > 1e-12)
+        for arr in (nominal, waypoints, seg):
+            arr.setflags(write=False)
+        self._nominal = nominal
+        self._waypoints = waypoints
+        self._segment_dirs = seg
+        self._target = target
+        self._index = 1
+
+    @property
+    def waypoints(self) -> np.ndarray:
+        """(7,3) read-only waypoints [m], base frame: start, 5 disturbed, goal target."""
+        return self._waypoints
+
+    @property
+    def nominal_waypoints(self) -> np.ndarray:
+        """(7,3) waypoints before the disturbances [m], base frame."""
+        return self._nominal
+
+    @property
+    def goal_target(self) -> np.ndarray:
+        """(3,) the goal target the user heads for [m], base frame (= ``waypoints[-1]``)."""
+        return self._target.copy()
+
+    @property
+    def waypoint_index(self) -> int:
+        """Index into ``waypoints`` of the current waypoint, 1..6 (6 = the goal target)."""
+        return self._index
+
+    @property
+    def current_target(self) -> np.ndarray:
+        """(3,) current waypoint [m], base frame."""
+        return self._waypoints[self._index].copy()
+
+    def reset(self) -> None:
+        """Restart from the first intermediate waypoint."""
+        self._index = 1
+
+    def _advance(self, ee_pos: np.ndarray) -> None:
+        last = len(self._waypoints) - 1
+        while self._index < last:
+            offset = ee_pos - self._waypoints[self._index]
+            offset[2] = 0.0
+            near = float(np.linalg.norm(offset)) <= ADVANCE_RADIUS
+            past = float(np.dot(offset, self._segment_dirs[self._index])) > 0.0
+            if not (near or past):
+                break
+            self._index += 1
+
+    def act(self, ee_pos: np.ndarray) -> np.ndarray:
+        """Advance the waypoint if due, then command a twist towards the current one.
+
+        Args:
+            ee_pos (np.ndarray): (3,) end-effector position [m], base frame.
+        Returns:
+            (6,) twist [m/s, rad/s], base frame; translation norm <= 0.05 m/s, vertical
+            and rotational components zero.
+        Raises:
+            ValueError: ``ee_pos`` not a finite (3,) array.
+        """
+        ee = np.array(ee_pos, dtype=np.float64)
+        if ee.shape != (3,) or not np.all(np.isfinite(ee)):
+            raise ValueError(
+                f"ee_pos: expected a finite (3,) array, got shape {ee.shape} {ee.tolist()}"
+            )
+        self._advance(ee)
+        cmd = HUMAN_GAIN * (self._waypoints[self._index] - ee)
+        cmd[2] = 0.0
+        norm = float(np.linalg.norm(cmd))
+        if norm > HUMAN_CLIP_NORM:
+            cmd *= HUMAN_CLIP_NORM / norm
+        twist = np.zeros(6)
+        twist[:3] = USER_TRANSLATION_SCALE * cmd
+        return twist

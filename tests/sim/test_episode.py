@@ -1,0 +1,122 @@
+"""The evaluation core end to end: real PyBullet arm, simulated human, each policy."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from sa_qd_assist.core.scenario import Scenario, load_scenario
+from sa_qd_assist.policies.registry import POLICY_NAMES
+from sa_qd_worker.sim.episode import TIME_LIMIT_S, Episode, evaluate_scenario, run_episode
+
+ROOT = Path(__file__).resolve().parents[2]
+EXAMPLES = ROOT / "examples" / "scenarios"
+
+
+def _sc(goals, human_goal=0, dist=(0, 0, 0, 0, 0), obstacle=None) -> Scenario:
+    return Scenario.from_dict({"goals": goals, "human_goal": human_goal, "disturbances": list(dist),
+                               "obstacle": obstacle})
+
+
+@pytest.mark.parametrize("policy", POLICY_NAMES)
+@pytest.mark.parametrize("human_goal", [0, 1], ids=["left", "right"])
+def test_optimal_human_reaches_separated_goals(policy, human_goal):
+    res = run_episode(_sc([[0.02, 0.15], [0.23, 0.15]], human_goal), policy)
+    assert res.reached and not res.collided, res
+    assert res.outcome == "reached"
+    assert res.assessment < TIME_LIMIT_S
+    assert res.assessment == pytest.approx(res.ticks / res.rate_hz)
+
+
+def test_column_formation_fails_for_ho_and_not_without_linear_term():
+    sc = load_scenario(EXAMPLES / "column.json")
+    ho = run_episode(sc, "ho")
+    assert not ho.reached and ho.assessment == TIME_LIMIT_S
+    assert ho.outcome == "timeout-wrong-goal"
+    assert ho.final_belief[0] == pytest.approx(0.99)  # stuck on the near goal
+    nolin = run_episode(sc, "ho-nolinear")
+    assert nolin.reached and nolin.assessment < 6.0
+
+
+def test_noisy_human_drags_ho_to_the_wrong_goal():
+    sc = load_scenario(EXAMPLES / "noisy.json")
+    straight = Scenario(goals=sc.goals, human_goal=sc.human_goal, disturbances=(0.0,) * 5)
+    assert run_episode(straight, "ho").reached  # the layout alone is fine
+    noisy = run_episode(sc, "ho")
+    assert noisy.outcome == "timeout-wrong-goal"
+    assert noisy.final_belief[1] == pytest.approx(0.99)
+    assert run_episode(sc, "ho-nolinear").reached
+
+
+def test_measures_in_result_match_formulas():
+    res = run_episode(_sc([[0.0, 0.1], [0.03, 0.14]], 0, (0.03, -0.04, 0, 0, 0)), "ho")
+    # goal distance: hypot(0.03, 0.04) = 0.05; variation: sqrt(0.03^2 + 0.04^2) = 0.05
+    assert res.measures["goal_distance"] == pytest.approx(0.05)
+    assert res.measures["human_variation"] == pytest.approx(0.05)
+    assert 0.0 <= res.measures["rationality"] <= 1000.0
+    assert res.measures["collision"] == 0.0
+    assert res.clipped == []
+
+
+def test_out_of_range_measure_is_clipped_and_reported():
+    # goals at opposite corners: hypot(0.25, 0.2) = 0.3202 > 0.32, the range's top
+    res = run_episode(_sc([[0.0, 0.0], [0.25, 0.2]], 0), "ho-nolinear")
+    assert res.raw_measures["goal_distance"] == pytest.approx(0.320156, abs=1e-6)
+    assert res.measures["goal_distance"] == 0.32
+    assert res.clipped == ["goal_distance"]
+
+
+def test_same_scenario_twice_is_bit_identical():
+    sc = load_scenario(EXAMPLES / "noisy.json")
+    a = run_episode(sc, "blend-timid", trace=True)
+    b = run_episode(sc, "blend-timid", trace=True)
+    assert a.to_dict() == b.to_dict()
+    assert a.trace["ee_pos"] == b.trace["ee_pos"]
+
+
+def test_fresh_process_gives_the_same_result():
+    sc = load_scenario(EXAMPLES / "noisy.json")
+    here = evaluate_scenario(sc.to_dict(), {"policy": "ho"})
+    code = ("import json,sys; from sa_qd_worker.sim.episode import evaluate_scenario;"
+            "print(json.dumps(evaluate_scenario(json.loads(sys.argv[1]), {'policy': 'ho'})))")
+    out = subprocess.run([sys.executable, "-c", code, json.dumps(sc.to_dict())], capture_output=True,
+                         text=True, timeout=120, check=True)
+    there = json.loads(out.stdout.strip().splitlines()[-1])
+    assert there == json.loads(json.dumps(here))  # bit-identical floats survive JSON repr
+
+
+def test_kinematic_and_dynamic_agree():
+    """Same episode in both modes: assessment within 2 control ticks (0.05 s at 40 Hz)."""
+    sc = _sc([[0.05, 0.12], [0.2, 0.1]], 1, (0.01, -0.01, 0.02, 0, 0))
+    kin = run_episode(sc, "ho", sim="kinematic")
+    dyn = run_episode(sc, "ho", sim="dynamic")
+    assert kin.reached and dyn.reached
+    assert abs(kin.assessment - dyn.assessment) <= 2 / 40 + 1e-9
+
+
+def test_obstacle_episode_has_obstacle_measures():
+    res = run_episode(load_scenario(EXAMPLES / "obstacle.json"), "ho")
+    assert set(res.measures) == {"human_variation", "rationality", "collision", "objects_x_distance"}
+    assert res.measures["collision"] == float(res.collided)
+
+
+def test_episode_rejects_bad_rate_and_misuse():
+    from sa_qd_worker.sim.episode import shared_arm
+
+    sc = _sc([[0.02, 0.15], [0.23, 0.15]])
+    with pytest.raises(ValueError, match="rate_hz"):
+        Episode(sc, arm=shared_arm(), rate_hz=0)
+    ep = Episode(sc, arm=shared_arm(), rate_hz=40)
+    with pytest.raises(RuntimeError, match="before the episode ended"):
+        ep.result()
+    with pytest.raises(ValueError, match="robot_twist"):
+        ep.advance([0.0, 0.0])
+
+
+def test_evaluate_scenario_rejects_unknown_options():
+    with pytest.raises(ValueError, match="unknown key"):
+        evaluate_scenario(_sc([[0.02, 0.15]]).to_dict(), {"speed": 3})

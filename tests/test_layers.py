@@ -1,0 +1,125 @@
+"""One direction of dependency: every module's imports checked against the layer table.
+
+Layers, lowest first; a module may import its own layer and the layers below it, and,
+within a layer, its own package or one to its left in :data:`PACKAGES`. Layers below the
+ROS shell import no ROS (rclpy, message packages, rosbags); this is read from the source
+(every ``import``, lazy ones inside functions included), so it needs no ROS install.
+"""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+PACKAGES = ("sa_qd_assist", "sa_qd_worker", "sa_qd_master")
+
+#: (layer name, module prefixes), lowest first. docs/design.md describes each.
+LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
+    ("core", ("sa_qd_assist.core",)),
+    ("policies", ("sa_qd_assist.policies",)),
+    ("sim", ("sa_qd_worker.sim",)),
+    ("search", ("sa_qd_master.search",)),
+    ("runs", ("sa_qd_master.runs",)),
+    ("report", ("sa_qd_master.report",)),
+    ("ros", ("sa_qd_assist.ros", "sa_qd_worker.ros", "sa_qd_master.ros")),
+    ("cli", ("sa_qd_worker.cli", "sa_qd_master.cli")),
+)
+ROS_LAYER = "ros"
+#: Top-level distributions that bring ROS in; forbidden below the ROS shell.
+ROS_MODULES = ("rclpy", "rosbags", "mcap_ros2", "sa_qd_msgs", "std_msgs", "geometry_msgs", "sensor_msgs",
+               "rosgraph_msgs", "builtin_interfaces", "rcl_interfaces", "visualization_msgs", "tf2_msgs")
+
+
+def layer_of(module: str) -> int | None:
+    """Index of ``module``'s layer in :data:`LAYERS`; None for a package ``__init__`` or a foreign module."""
+    for i, (_, prefixes) in enumerate(LAYERS):
+        if any(module == p or module.startswith(p + ".") for p in prefixes):
+            return i
+    return None
+
+
+def module_name(path: Path) -> str:
+    rel = path.relative_to(ROOT).with_suffix("")
+    parts = list(rel.parts)
+    if parts[-1] == "__init__":
+        parts.pop()
+    return ".".join(parts)
+
+
+def imports_of(source: str, module: str) -> list[tuple[int, str]]:
+    """``(line, imported module)`` for every import in ``source`` (relative ones resolved)."""
+    out = []
+    for node in ast.walk(ast.parse(source)):
+        if isinstance(node, ast.Import):
+            out += [(node.lineno, a.name) for a in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:
+                pkg = module.split(".")[: -node.level]
+                base = ".".join([*pkg, base] if base else pkg)
+            # `from pkg import mod` imports pkg.mod when that is a module of ours
+            names = [f"{base}.{a.name}" for a in node.names]
+            out += [(node.lineno, n if layer_of(n) is not None else base) for n in names]
+    return out
+
+
+def violations(source: str, module: str) -> list[str]:
+    """Every wrong-way import of ``module`` (given its ``source``), as readable messages."""
+    mine = layer_of(module)
+    if mine is None:
+        return []
+    my_pkg = PACKAGES.index(module.split(".")[0])
+    found = []
+    for line, imp in imports_of(source, module):
+        top = imp.split(".")[0]
+        if top in ROS_MODULES and mine < layer_of_name(ROS_LAYER):
+            found.append(f"{module}:{line} imports {imp} (ROS) below the ROS shell")
+            continue
+        if top not in PACKAGES:
+            continue
+        theirs = layer_of(imp)
+        if theirs is None:  # a package __init__ (only docstrings): harmless
+            continue
+        if theirs > mine:
+            found.append(f"{module}:{line} imports {imp}: layer {LAYERS[mine][0]} may not import "
+                         f"layer {LAYERS[theirs][0]}")
+        elif theirs == mine and PACKAGES.index(top) > my_pkg:
+            found.append(f"{module}:{line} imports {imp}: {PACKAGES[my_pkg]} may not import {top}")
+    return found
+
+
+def layer_of_name(name: str) -> int:
+    return [n for n, _ in LAYERS].index(name)
+
+
+MODULES = sorted(p for pkg in PACKAGES for p in (ROOT / pkg).rglob("*.py"))
+
+
+def test_every_module_is_in_a_layer():
+    loose = [module_name(p) for p in MODULES
+             if layer_of(module_name(p)) is None and p.name != "__init__.py"]
+    assert not loose, f"modules outside every layer of tests/test_layers.py: {loose}"
+
+
+@pytest.mark.parametrize("path", MODULES, ids=lambda p: module_name(p))
+def test_imports_follow_the_layers(path):
+    assert violations(path.read_text(), module_name(path)) == []
+
+
+@pytest.mark.parametrize(("module", "source", "expected"), [
+    ("sa_qd_assist.core.scenario", "from sa_qd_master.runs.config import RunConfig\n", "layer core may not import"),
+    ("sa_qd_worker.sim.episode", "def f():\n    import rclpy\n", "(ROS) below the ROS shell"),
+    ("sa_qd_assist.ros.conversions", "from sa_qd_worker.ros import bag\n", "sa_qd_assist may not import"),
+    ("sa_qd_master.search.spaces", "from ..runs import config\n", "layer search may not import"),
+])
+def test_a_wrong_way_import_is_reported(module, source, expected):
+    found = violations(source, module)
+    assert len(found) == 1 and expected in found[0], found
+
+
+def test_a_right_way_import_passes():
+    assert violations("from sa_qd_assist.core.scenario import Scenario\nimport numpy\n",
+                      "sa_qd_master.runs.config") == []
