@@ -41,7 +41,7 @@ class _InstantEvaluator:
         return 4
 
     def submit(self, eval_id, scenario, options) -> None:
-        from sa_qd_master.runs.search_loop import EvalOutcome
+        from sa_qd_master.runs.evaluator import EvalOutcome
 
         res = self._results[self._i % len(self._results)]
         self._i += 1

@@ -1,7 +1,7 @@
 """Reference per-target cost, value (cost-to-go) and value gradient.
 
 Constants and formulas follow the public hindsight-optimization reference
-(``/work/shared/notes/hindsight-optimization.md``). The translation term is a Huber-like
+(the authors' ada_assistance_policy code, repository icaros-usc/dsas). The translation term is a Huber-like
 function of the distance ``d`` [m] to a target position:
 
     cost per step  c(d) = T * (LIN + ADD)                    d >  DELTA

@@ -11,9 +11,10 @@ Common: ``--out DIR --transport local|ros --procs P --seed S --rate HZ --sim MOD
 from __future__ import annotations
 
 import argparse
-import os
 import sys
 from typing import Any
+
+from sa_qd_master.cli.shared_flags import add_transport_arguments, make_evaluator
 
 
 def _common(p: argparse.ArgumentParser, experiment: str | None) -> None:
@@ -34,11 +35,7 @@ def _common(p: argparse.ArgumentParser, experiment: str | None) -> None:
         p.add_argument("--sim", default="kinematic", help="kinematic | dynamic (default kinematic)")
         p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                        help="config override for every trial, e.g. --set map_elites.n_init=50 (repeatable)")
-    p.add_argument("--transport", choices=("local", "ros"), default="local",
-                   help="local (default): in-process pool; ros: ROS 2 workers on this domain")
-    p.add_argument("--procs", type=int, default=None, help="local transport: processes (default: cores; 0 = serial)")
-    p.add_argument("--wait-workers", type=int, default=1, metavar="N", help="ros transport: workers to wait for")
-    p.add_argument("--wait-timeout", type=float, default=60.0, metavar="S", help="ros transport: wait [s]")
+    add_transport_arguments(p, default="local")
     p.add_argument("--dry-run", action="store_true", help="print the plan and each trial's state, run nothing")
     p.add_argument("--no-plots", action="store_true", help="no heatmap.png / qd_score.png per trial")
     p.add_argument("--progress", action="store_true", help="per-trial progress bar on a TTY")
@@ -69,25 +66,6 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                                    "ones are skipped).")
     r.add_argument("dir", metavar="DIR")
     _common(r, None)
-
-
-def _make_evaluator(args: argparse.Namespace, config: Any) -> Any:
-    if args.transport == "local":
-        from sa_qd_master.runs.local_evaluator import InProcessEvaluator
-        from sa_qd_worker.sim.episode import evaluate_scenario
-
-        procs = args.procs if args.procs is not None else (os.cpu_count() or 1)
-        return InProcessEvaluator(evaluate_scenario, n_procs=procs)
-    from sa_qd_master.ros.dispatcher import RosDispatcher
-
-    d = config.dispatch
-    ev = RosDispatcher(in_flight_per_worker=d.in_flight_per_worker, request_timeout_s=d.request_timeout_s)
-    n = ev.wait_for_workers(args.wait_workers, args.wait_timeout)
-    if n < args.wait_workers:
-        ev.close()
-        raise RuntimeError(f"{n} of {args.wait_workers} worker(s) found within {args.wait_timeout:g} s on "
-                           f"ROS_DOMAIN_ID={os.environ.get('ROS_DOMAIN_ID', '0')} (start some with scripts/worker.sh)")
-    return ev
 
 
 def run(args: argparse.Namespace) -> int:
@@ -131,7 +109,7 @@ def run(args: argparse.Namespace) -> int:
     def factory_for(plan: ex.Plan):
         def factory() -> Any:
             if not evaluators:
-                evaluators.append(_make_evaluator(args, plan.trials[0].config))
+                evaluators.append(make_evaluator(args, plan.trials[0].config))
             return evaluators[0]
         return factory
 

@@ -3,10 +3,11 @@
 from __future__ import annotations
 
 import argparse
-import os
 import sys
 import time
 from pathlib import Path
+
+from sa_qd_master.cli.shared_flags import add_transport_arguments, make_evaluator
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -23,13 +24,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="override any config key, e.g. --set map_elites.n_init=50 (repeatable)")
     p.add_argument("--out", metavar="DIR", help="run directory (default runs/<algorithm>-<space>-...)")
     p.add_argument("--resume", metavar="DIR", help="continue the run in DIR from its checkpoint")
-    p.add_argument("--transport", choices=("ros", "local"), default="ros",
-                   help="ros (default): ROS 2 workers on this domain; local: in-process pool, no ROS")
-    p.add_argument("--procs", type=int, default=None, help="local transport: processes (default: cores)")
-    p.add_argument("--wait-workers", type=int, default=1, metavar="N",
-                   help="ros transport: wait for N workers before starting (default 1)")
-    p.add_argument("--wait-timeout", type=float, default=60.0, metavar="S",
-                   help="ros transport: how long to wait for them [s]")
+    add_transport_arguments(p, default="ros")
     p.add_argument("--no-plots", action="store_true", help="skip heatmap.png / qd_score.png")
     p.add_argument("--quiet", action="store_true", help="no progress line or summary")
 
@@ -64,25 +59,11 @@ def run(args: argparse.Namespace) -> int:
 
     from sa_qd_master.runs.search_loop import run_search
 
-    if args.transport == "local":
-        from sa_qd_master.runs.local_evaluator import InProcessEvaluator
-        from sa_qd_worker.sim.episode import evaluate_scenario
-
-        evaluator = InProcessEvaluator(evaluate_scenario, n_procs=args.procs if args.procs is not None
-                                       else (os.cpu_count() or 1))
-    else:
-        from sa_qd_master.ros.dispatcher import RosDispatcher
-
-        d = cfg.dispatch
-        evaluator = RosDispatcher(in_flight_per_worker=d.in_flight_per_worker,
-                                  request_timeout_s=d.request_timeout_s)
-        n = evaluator.wait_for_workers(args.wait_workers, args.wait_timeout)
-        if n < args.wait_workers:
-            evaluator.close()
-            print(f"sa-qd master: {n} of {args.wait_workers} worker(s) found within {args.wait_timeout:g} s "
-                  f"on ROS_DOMAIN_ID={os.environ.get('ROS_DOMAIN_ID', '0')} (start some with scripts/worker.sh)",
-                  file=sys.stderr)
-            return 1
+    try:
+        evaluator = make_evaluator(args, cfg)
+    except RuntimeError as exc:
+        print(f"sa-qd master: {exc}", file=sys.stderr)
+        return 1
     try:
         summary = run_search(None if args.resume and cfg is None else cfg, evaluator, run_dir,
                              resume=bool(args.resume), progress=not args.quiet, plots=not args.no_plots)

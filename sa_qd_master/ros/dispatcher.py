@@ -21,7 +21,7 @@ from collections import deque
 from dataclasses import dataclass, field
 from typing import Any
 
-from sa_qd_master.runs.search_loop import EvalOptions, EvalOutcome
+from sa_qd_master.runs.evaluator import EvalOptions, EvalOutcome
 
 _LOG = logging.getLogger(__name__)
 

@@ -29,7 +29,7 @@ from concurrent.futures.process import BrokenProcessPool
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:  # the module stays stdlib-only so spawned workers import it fast
-    from sa_qd_master.runs.search_loop import EvalOptions, EvalOutcome
+    from sa_qd_master.runs.evaluator import EvalOptions, EvalOutcome
 
 __all__ = ["EvaluateFn", "InProcessEvaluator"]
 
@@ -53,7 +53,7 @@ def _evaluate_one(evaluate_fn: EvaluateFn, scenario: dict[str, Any],
 
 
 def _to_outcome(eval_id: int, run_id: str, raw: dict[str, Any]) -> EvalOutcome:
-    from sa_qd_master.runs.search_loop import EvalOutcome
+    from sa_qd_master.runs.evaluator import EvalOutcome
 
     if raw["ok"]:
         try:
@@ -181,7 +181,7 @@ class InProcessEvaluator:
         self._executor = None
 
     def _on_done(self, future: Future[dict[str, Any]]) -> None:
-        from sa_qd_master.runs.search_loop import EvalOutcome
+        from sa_qd_master.runs.evaluator import EvalOutcome
 
         eval_id, run_id = self._futures.pop(future, (-1, ""))
         try:

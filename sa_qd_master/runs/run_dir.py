@@ -13,25 +13,22 @@ Layout::
     archive.csv         archive.data(return_type="pandas") with pyribs' column names
     elites.csv          index, eval_id, objective, <measures>, <params>, bag_path
 
-Log line fields: ``id``, ``run_id``, ``issued_before_tell`` (ids issued when the result
-was told: lets --resume replay asks exactly), ``params`` (list), ``scenario`` (dict),
-``assessment`` [s], ``measures`` ({name: value}), ``clipped`` (list of measure names),
-``reached``, ``collided``, ``worker``, ``bag_path``, ``attempts``, ``timings``
-({``wall_time_s``, ``latency_s``, ``submitted_at``, ``recorded_at``}, unix seconds).
+Log lines: :class:`~sa_qd_master.runs.evaluation_record.EvaluationRecord` (its module is the one
+reader and writer of ``evaluations.jsonl``).
 """
 
 from __future__ import annotations
 
 import csv
-import json
 import logging
 import os
 import pickle
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import IO, Any
 
 from sa_qd_master.runs.config import RunConfig, load_config
+from sa_qd_master.runs.evaluation_record import EvaluationRecord, read_records, write_line
 from sa_qd_master.search.archive import elites_frame, save_archive
 
 __all__ = ["CHECKPOINT_FORMAT", "PROGRESS_COLUMNS", "RunDir"]
@@ -129,45 +126,20 @@ class RunDir:
 
     # --- evaluation log ------------------------------------------------------------
 
-    def append_evaluation(self, record: Mapping[str, Any]) -> None:
-        """Append one JSON line, flushed and fsynced before returning."""
+    def append_evaluation(self, record: EvaluationRecord) -> None:
+        """Append one record's line, flushed and fsynced before returning."""
         if self._log_fh is None:
             self._log_fh = open(self.log_path, "a", encoding="utf-8")
-        self._log_fh.write(json.dumps(record, separators=(",", ":"), allow_nan=False) + "\n")
-        self._log_fh.flush()
-        os.fsync(self._log_fh.fileno())
+        write_line(self._log_fh, record)
 
-    def read_evaluations(self, *, repair: bool = False) -> list[dict[str, Any]]:
-        """All complete log lines, in order.
-
-        A torn last line (a crash mid-write) is skipped with a warning; with
-        ``repair=True`` the file is truncated to the last complete line, so that later
-        appends stay well-formed.
+    def read_evaluations(self, *, repair: bool = False) -> list[EvaluationRecord]:
+        """All complete records of the log, in order (see :func:`read_records`; a torn last
+        line is skipped, and with ``repair=True`` truncated).
 
         Raises:
-            ValueError: A line other than the last is not valid JSON.
+            RecordError: A line other than the last is not a valid record.
         """
-        if not self.log_path.exists():
-            return []
-        data = self.log_path.read_bytes()
-        *complete, tail = data.split(b"\n")
-        records: list[dict[str, Any]] = []
-        for i, raw in enumerate(complete):
-            if not raw.strip():
-                continue
-            try:
-                records.append(json.loads(raw))
-            except ValueError as exc:
-                raise ValueError(f"{self.log_path}: line {i + 1} is not valid JSON: {exc}") from None
-        if tail.strip():
-            _LOG.warning("%s: ignoring torn last line (%d bytes, no newline)", self.log_path,
-                         len(tail))
-            if repair:
-                with open(self.log_path, "r+b") as fh:
-                    fh.truncate(len(data) - len(tail))
-                    fh.flush()
-                    os.fsync(fh.fileno())
-        return records
+        return list(read_records(self.log_path, repair=repair))
 
     # --- checkpoint ----------------------------------------------------------------
 
@@ -269,8 +241,3 @@ def _fmt(value: float) -> str:
     if isinstance(value, int):
         return str(value)
     return repr(float(value))
-
-
-def ids_in(records: Sequence[Mapping[str, Any]]) -> list[int]:
-    """The ``id`` of each log record."""
-    return [int(r["id"]) for r in records]

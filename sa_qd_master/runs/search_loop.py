@@ -32,199 +32,23 @@ import sys
 import time
 import uuid
 from collections import deque
-from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
-from typing import IO, Any, Protocol, runtime_checkable
+from typing import IO, Any
 
 import numpy as np
 
 from sa_qd_master.runs.config import RunConfig
+from sa_qd_master.runs.evaluation_record import EvaluationRecord, Timings
+from sa_qd_master.runs.evaluator import EvalOptions, EvalOutcome, Evaluator, eval_seed
+from sa_qd_master.runs.progress import ProgressLine
 from sa_qd_master.runs.run_dir import RunDir
 from sa_qd_master.search.archive import coverage, qd_score
 from sa_qd_master.search.base import SearchBase
 
-__all__ = [
-    "EvalOptions",
-    "EvalOutcome",
-    "Evaluator",
-    "ProgressLine",
-    "Summary",
-    "eval_seed",
-    "run_search",
-]
+__all__ = ["Summary", "run_search"]
 
 _LOG = logging.getLogger(__name__)
-
-
-# --- the evaluator seam --------------------------------------------------------------
-
-@dataclass(frozen=True)
-class EvalOptions:
-    """Per-request options carried with every scenario.
-
-    Attributes:
-        run_id: Id of the run; outcomes must echo it.
-        policy: Assistance policy name ('ho', 'ho-nolinear', 'blend-timid', 'blend-aggressive').
-        sim: 'kinematic' or 'dynamic'.
-        rate_hz: Control rate [Hz]; None = the worker's default.
-        seed: Per-evaluation seed (:func:`eval_seed` of the run seed and the eval id), for
-            any stochastic part of an evaluation, so it can be replayed.
-    """
-
-    run_id: str
-    policy: str = "ho"
-    sim: str = "kinematic"
-    rate_hz: float | None = None
-    seed: int = 0
-
-    def to_dict(self) -> dict[str, Any]:
-        """All fields as a plain dict."""
-        return dataclasses.asdict(self)
-
-    def worker_options(self) -> dict[str, Any]:
-        """``{"policy", "sim", "rate_hz"}``: the options
-        ``sa_qd_worker.sim.episode.evaluate_scenario`` accepts."""
-        return {"policy": self.policy, "sim": self.sim, "rate_hz": self.rate_hz}
-
-
-@dataclass(frozen=True)
-class EvalOutcome:
-    """Result of one evaluation attempt, as returned by :meth:`Evaluator.poll`.
-
-    Attributes:
-        eval_id: The evaluation id that was submitted.
-        run_id: The run id from the request's options.
-        ok: True when the evaluation completed and the fields below are valid.
-        error: Why it failed (ok=False): transport loss, timeout, worker crash, exception.
-        assessment: Time to completion [s] (the objective), capped by the worker.
-        measures: ``{measure name: value}``; must contain the space's measures.
-        clipped: Names of measures the worker clipped into their range.
-        reached: The end effector reached the human's goal.
-        collided: The end effector touched the obstacle.
-        bag_path: Recording of the episode, if any.
-        worker_id: Which worker evaluated it.
-        wall_time: Wall-clock duration of the evaluation on the worker [s].
-    """
-
-    eval_id: int
-    run_id: str
-    ok: bool
-    error: str | None = None
-    assessment: float | None = None
-    measures: Mapping[str, float] = field(default_factory=dict)
-    clipped: tuple[str, ...] = ()
-    reached: bool = False
-    collided: bool = False
-    bag_path: str | None = None
-    worker_id: str = ""
-    wall_time: float = 0.0
-
-    @classmethod
-    def from_result(cls, eval_id: int, run_id: str, result: Mapping[str, Any], *,
-                    worker_id: str = "", wall_time: float = 0.0) -> EvalOutcome:
-        """Successful outcome from an ``evaluate_fn`` result dict.
-
-        ``result`` keys: ``assessment`` [s] and ``measures`` ({name: value}) required;
-        ``clipped`` (list of names), ``reached``, ``collided``, ``bag_path``,
-        ``wall_time`` optional.
-        """
-        return cls(
-            eval_id=int(eval_id), run_id=run_id, ok=True,
-            assessment=float(result["assessment"]),
-            measures={str(k): float(v) for k, v in dict(result["measures"]).items()},
-            clipped=tuple(str(c) for c in result.get("clipped", ()) or ()),
-            reached=bool(result.get("reached", False)),
-            collided=bool(result.get("collided", False)),
-            bag_path=result.get("bag_path"),
-            worker_id=worker_id,
-            wall_time=float(result.get("wall_time", wall_time)),
-        )
-
-    @classmethod
-    def failure(cls, eval_id: int, run_id: str, error: str, *, worker_id: str = "",
-                wall_time: float = 0.0) -> EvalOutcome:
-        """Failed outcome (``ok=False``)."""
-        return cls(eval_id=int(eval_id), run_id=run_id, ok=False, error=error,
-                   worker_id=worker_id, wall_time=wall_time)
-
-
-@runtime_checkable
-class Evaluator(Protocol):
-    """An asynchronous pool of evaluation slots.
-
-    The loop calls ``capacity()``, then ``submit`` at most that many times, then
-    ``poll``. The pool owns transport details (timeouts, per-worker queues, re-sending
-    a request it lost, always with the same eval id and scenario); it reports every
-    submitted id back exactly once per ``submit`` as an :class:`EvalOutcome`, with
-    ``ok=False`` if it gave up. Duplicate or stale outcomes are tolerated (ignored).
-    """
-
-    def capacity(self) -> int:
-        """Number of submissions the pool accepts right now (>= 0)."""
-        ...
-
-    def submit(self, eval_id: int, scenario: Any, options: EvalOptions) -> None:
-        """Start evaluating ``scenario`` (a ``sa_qd_assist.core.scenario.Scenario``)."""
-        ...
-
-    def poll(self, timeout_s: float) -> list[EvalOutcome]:
-        """Wait up to ``timeout_s`` [s] for at least one outcome; return all ready ones."""
-        ...
-
-
-def eval_seed(run_seed: int, eval_id: int) -> int:
-    """Per-evaluation seed in [0, 2**32) derived from the run seed and the eval id."""
-    return int(np.random.SeedSequence([int(run_seed), int(eval_id)]).generate_state(1)[0])
-
-
-# --- progress and summary ------------------------------------------------------------
-
-class ProgressLine:
-    """A one-line progress display on a TTY (``\\r``-rewritten); silent otherwise.
-
-    Args:
-        total: Budget (evaluations).
-        stream: Where to write (default stderr).
-        enabled: None = only if ``stream`` is a TTY.
-        min_interval_s: Minimum time between redraws [s].
-    """
-
-    def __init__(self, *, total: int, stream: IO[str] | None = None, enabled: bool | None = None,
-                 min_interval_s: float = 0.25) -> None:
-        self.total = int(total)
-        self.stream = stream if stream is not None else sys.stderr
-        isatty = getattr(self.stream, "isatty", lambda: False)
-        self.enabled = bool(isatty()) if enabled is None else enabled
-        self.min_interval_s = float(min_interval_s)
-        self._last_draw = 0.0
-        self._window: deque[tuple[float, int]] = deque(maxlen=50)
-        self._width = 0
-
-    def update(self, done: int, cov: float, qd: float, *, force: bool = False) -> None:
-        """Redraw with ``done`` evaluations, coverage in [0, 1] and QD-score."""
-        now = time.monotonic()
-        self._window.append((now, done))
-        if not self.enabled or (not force and now - self._last_draw < self.min_interval_s):
-            return
-        self._last_draw = now
-        (t0, n0), (t1, n1) = self._window[0], self._window[-1]
-        rate = (n1 - n0) / (t1 - t0) if t1 > t0 else 0.0
-        frac = done / self.total if self.total else 1.0
-        bar = "#" * int(20 * frac) + "-" * (20 - int(20 * frac))
-        text = (f"[{bar}] {done}/{self.total} {rate:6.1f} eval/s  coverage {100 * cov:5.1f}%  "
-                f"QD {qd:10.1f}")
-        pad = max(0, self._width - len(text))
-        self._width = len(text)
-        self.stream.write("\r" + text + " " * pad)
-        self.stream.flush()
-
-    def close(self) -> None:
-        """End the line."""
-        if self.enabled and self._width:
-            self.stream.write("\n")
-            self.stream.flush()
-            self._width = 0
 
 
 @dataclass(frozen=True)
@@ -340,12 +164,12 @@ class _Loop:
         self.rd.reset_progress(kept_rows)
         seen: set[int] = set()
         for rec in records:
-            eval_id = int(rec["id"])
+            eval_id = rec.id
             if eval_id in seen:
                 _LOG.warning("resume: duplicate log line for id %d ignored", eval_id)
                 continue
             seen.add(eval_id)
-            self.bag_paths[eval_id] = rec.get("bag_path")
+            self.bag_paths[eval_id] = rec.bag_path
             if eval_id in told_in_ckpt:
                 continue
             self._replay(rec)
@@ -364,10 +188,10 @@ class _Loop:
             _LOG.info("resume: replayed %d log lines beyond the checkpoint", self.replayed)
         self.checkpoint()
 
-    def _replay(self, rec: Mapping[str, Any]) -> None:
+    def _replay(self, rec: EvaluationRecord) -> None:
         search = self.search
-        eval_id = int(rec["id"])
-        target = int(rec["issued_before_tell"])
+        eval_id = rec.id
+        target = rec.issued_before_tell
         while search.n_issued < target:
             if not search.ask(target - search.n_issued):
                 raise RuntimeError(
@@ -377,13 +201,12 @@ class _Loop:
         pending = search.pending
         if eval_id not in pending:
             raise RuntimeError(f"resume: replay diverged: id {eval_id} is not pending")
-        if not np.array_equal(pending[eval_id], np.asarray(rec["params"], dtype=float)):
+        if not np.array_equal(pending[eval_id], np.asarray(rec.params, dtype=float)):
             raise RuntimeError(
                 f"resume: replay diverged: id {eval_id} params {pending[eval_id].tolist()} "
-                f"!= logged {rec['params']}"
+                f"!= logged {list(rec.params)}"
             )
-        search.tell(eval_id, float(rec["assessment"]),
-                    search.space.measures_array(rec["measures"]))
+        search.tell(eval_id, rec.assessment, search.space.measures_array(rec.measures))
         self.attempts.pop(eval_id, None)
         self.replayed += 1
         self._progress_row()
@@ -444,28 +267,16 @@ class _Loop:
         now = time.time()
         measures = {n: float(o.measures[n]) for n in self.search.space.measure_names}
         extra = {k: float(v) for k, v in o.measures.items() if k not in measures}
-        record = {
-            "id": o.eval_id,
-            "run_id": self.run_id,
-            "issued_before_tell": self.search.n_issued,
-            "params": [float(v) for v in flight.params],
-            "scenario": flight.scenario.to_dict(),
-            "assessment": float(o.assessment),  # type: ignore[arg-type]
-            "measures": measures,
-            "other_measures": extra,
-            "clipped": list(o.clipped),
-            "reached": bool(o.reached),
-            "collided": bool(o.collided),
-            "worker": o.worker_id,
-            "bag_path": o.bag_path,
-            "attempts": self.attempts.get(o.eval_id, 0) + 1,
-            "timings": {
-                "wall_time_s": float(o.wall_time),
-                "latency_s": now - flight.submitted_at,
-                "submitted_at": flight.submitted_at,
-                "recorded_at": now,
-            },
-        }
+        record = EvaluationRecord(
+            id=o.eval_id, run_id=self.run_id, issued_before_tell=self.search.n_issued,
+            params=tuple(float(v) for v in flight.params), scenario=flight.scenario.to_dict(),
+            assessment=float(o.assessment),  # type: ignore[arg-type]
+            measures=measures, other_measures=extra, clipped=tuple(o.clipped),
+            reached=bool(o.reached), collided=bool(o.collided), worker=o.worker_id,
+            bag_path=o.bag_path, attempts=self.attempts.get(o.eval_id, 0) + 1,
+            timings=Timings(wall_time_s=float(o.wall_time), latency_s=now - flight.submitted_at,
+                            submitted_at=flight.submitted_at, recorded_at=now),
+        )
         self.rd.append_evaluation(record)
         self.search.tell(o.eval_id, float(o.assessment),  # type: ignore[arg-type]
                          self.search.space.measures_array(measures))

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import pickle
 
 import numpy as np
@@ -9,6 +10,7 @@ import pandas as pd
 import pytest
 
 from sa_qd_master.runs.config import RunConfig
+from sa_qd_master.runs.evaluation_record import EvaluationRecord, RecordError
 from sa_qd_master.runs.plots import plot_archive_heatmap, plot_qd_curves
 from sa_qd_master.runs.run_dir import RunDir
 from sa_qd_master.search.archive import archive_add, coverage, elites_frame, load_archive, make_archive, qd_score
@@ -32,26 +34,57 @@ def test_metrics_qd_score_is_sum_of_elites():
     assert coverage(a) == pytest.approx(len(a) / (25 * 100))
 
 
+def record(i: int) -> EvaluationRecord:
+    return EvaluationRecord(id=i, run_id="r", issued_before_tell=i + 1, params=(1.0, 2.5),
+                            scenario={"goals": [[0.1, 0.1]]}, assessment=3.5, measures={"m": 0.1})
+
+
+def test_record_line_round_trip_and_field_order():
+    rec = record(4)
+    line = rec.to_line()
+    assert line.startswith('{"id":4,"run_id":"r","issued_before_tell":5,"params":[1.0,2.5],')
+    assert EvaluationRecord.from_dict(json.loads(line)) == rec
+
+
+@pytest.mark.parametrize(("key", "value", "match"), [
+    ("id", "7", "expected an integer"), ("assessment", None, "expected a finite number"),
+    ("measures", {"m": "x"}, "expected a finite number"), ("params", 3, "not iterable"),
+])
+def test_record_rejects_bad_fields(key, value, match):
+    d = record(0).to_dict()
+    d[key] = value
+    with pytest.raises(RecordError, match=match):
+        EvaluationRecord.from_dict(d)
+
+
+def test_record_missing_field_is_named():
+    d = record(0).to_dict()
+    del d["scenario"]
+    with pytest.raises(RecordError, match="scenario"):
+        EvaluationRecord.from_dict(d)
+
+
 def test_log_append_and_torn_line(tmp_path):
     rd = RunDir(tmp_path)
     rd.init(RunConfig(evaluations=5))
     for i in range(3):
-        rd.append_evaluation({"id": i, "x": [1.0, 2.5]})
+        rd.append_evaluation(record(i))
     rd.close()
     with open(rd.log_path, "a") as fh:
-        fh.write('{"id": 3, "x"')
-    assert [r["id"] for r in rd.read_evaluations()] == [0, 1, 2]
-    assert rd.log_path.read_text().endswith('"x"')  # not repaired yet
+        fh.write('{"id":3,"run_id"')
+    assert [r.id for r in rd.read_evaluations()] == [0, 1, 2]
+    assert rd.log_path.read_text().endswith('"run_id"')  # not repaired yet
     rd.read_evaluations(repair=True)
     assert rd.log_path.read_text().endswith("\n")
-    rd.append_evaluation({"id": 3})
-    assert [r["id"] for r in rd.read_evaluations()] == [0, 1, 2, 3]
+    rd.append_evaluation(record(3))
+    assert [r.id for r in rd.read_evaluations()] == [0, 1, 2, 3]
+    assert rd.read_evaluations()[1] == record(1)
     rd.close()
 
 
 def test_corrupt_middle_line_raises(tmp_path):
     rd = RunDir(tmp_path)
-    rd.log_path.write_text('{"id": 0}\n{bad\n{"id": 2}\n')
+    rd.log_path.write_text(record(0).to_line() + '{bad\n' + record(2).to_line())
     with pytest.raises(ValueError, match="line 2"):
         rd.read_evaluations()
 

@@ -12,9 +12,10 @@ import pytest
 from test_toy_evaluators import fails_on_odd, toy_evaluate  # stdlib-only: spawned workers import it
 
 from sa_qd_master.runs.config import RunConfig
+from sa_qd_master.runs.evaluator import EvalOutcome, Evaluator
 from sa_qd_master.runs.local_evaluator import InProcessEvaluator
 from sa_qd_master.runs.run_dir import RunDir
-from sa_qd_master.runs.search_loop import EvalOutcome, Evaluator, run_search
+from sa_qd_master.runs.search_loop import run_search
 
 ALGORITHMS = ["map-elites", "cma-es", "random", "cma-me", "cma-mae"]
 

@@ -1,0 +1,137 @@
+"""The evaluator seam: what the search loop asks of an evaluation pool, and what it gets back.
+
+Two pools implement :class:`Evaluator`: the ROS dispatcher
+(:mod:`sa_qd_master.ros.dispatcher`, scenarios to ROS 2 workers over a service) and the
+in-process pool (:mod:`sa_qd_master.runs.local_evaluator`, the workers' episode code in
+local processes, no ROS). Both return :class:`EvalOutcome` s; the loop never sees which.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any, Protocol, runtime_checkable
+
+import numpy as np
+
+__all__ = ["EvalOptions", "EvalOutcome", "Evaluator", "eval_seed"]
+
+
+@dataclass(frozen=True)
+class EvalOptions:
+    """Per-request options carried with every scenario.
+
+    Attributes:
+        run_id: Id of the run; outcomes must echo it.
+        policy: Assistance policy name ('ho', 'ho-nolinear', 'blend-timid', 'blend-aggressive').
+        sim: 'kinematic' or 'dynamic'.
+        rate_hz: Control rate [Hz]; None = the worker's default.
+        seed: Per-evaluation seed (:func:`eval_seed` of the run seed and the eval id), for
+            any stochastic part of an evaluation, so it can be replayed.
+    """
+
+    run_id: str
+    policy: str = "ho"
+    sim: str = "kinematic"
+    rate_hz: float | None = None
+    seed: int = 0
+
+    def to_dict(self) -> dict[str, Any]:
+        """All fields as a plain dict."""
+        return dataclasses.asdict(self)
+
+    def worker_options(self) -> dict[str, Any]:
+        """``{"policy", "sim", "rate_hz"}``: the options
+        ``sa_qd_worker.sim.episode.evaluate_scenario`` accepts."""
+        return {"policy": self.policy, "sim": self.sim, "rate_hz": self.rate_hz}
+
+
+@dataclass(frozen=True)
+class EvalOutcome:
+    """Result of one evaluation attempt, as returned by :meth:`Evaluator.poll`.
+
+    Attributes:
+        eval_id: The evaluation id that was submitted.
+        run_id: The run id from the request's options.
+        ok: True when the evaluation completed and the fields below are valid.
+        error: Why it failed (ok=False): transport loss, timeout, worker crash, exception.
+        assessment: Time to completion [s] (the objective), capped by the worker.
+        measures: ``{measure name: value}``; must contain the space's measures.
+        clipped: Names of measures the worker clipped into their range.
+        reached: The end effector reached the human's goal.
+        collided: The end effector touched the obstacle.
+        bag_path: Recording of the episode, if any.
+        worker_id: Which worker evaluated it.
+        wall_time: Wall-clock duration of the evaluation on the worker [s].
+    """
+
+    eval_id: int
+    run_id: str
+    ok: bool
+    error: str | None = None
+    assessment: float | None = None
+    measures: Mapping[str, float] = field(default_factory=dict)
+    clipped: tuple[str, ...] = ()
+    reached: bool = False
+    collided: bool = False
+    bag_path: str | None = None
+    worker_id: str = ""
+    wall_time: float = 0.0
+
+    @classmethod
+    def from_result(cls, eval_id: int, run_id: str, result: Mapping[str, Any], *,
+                    worker_id: str = "", wall_time: float = 0.0) -> EvalOutcome:
+        """Successful outcome from an ``evaluate_fn`` result dict.
+
+        ``result`` keys: ``assessment`` [s] and ``measures`` ({name: value}) required;
+        ``clipped`` (list of names), ``reached``, ``collided``, ``bag_path``,
+        ``wall_time`` optional.
+        """
+        return cls(
+            eval_id=int(eval_id), run_id=run_id, ok=True,
+            assessment=float(result["assessment"]),
+            measures={str(k): float(v) for k, v in dict(result["measures"]).items()},
+            clipped=tuple(str(c) for c in result.get("clipped", ()) or ()),
+            reached=bool(result.get("reached", False)),
+            collided=bool(result.get("collided", False)),
+            bag_path=result.get("bag_path"),
+            worker_id=worker_id,
+            wall_time=float(result.get("wall_time", wall_time)),
+        )
+
+    @classmethod
+    def failure(cls, eval_id: int, run_id: str, error: str, *, worker_id: str = "",
+                wall_time: float = 0.0) -> EvalOutcome:
+        """Failed outcome (``ok=False``)."""
+        return cls(eval_id=int(eval_id), run_id=run_id, ok=False, error=error,
+                   worker_id=worker_id, wall_time=wall_time)
+
+
+@runtime_checkable
+class Evaluator(Protocol):
+    """An asynchronous pool of evaluation slots.
+
+    The loop calls ``capacity()``, then ``submit`` at most that many times, then
+    ``poll``. The pool owns transport details (timeouts, per-worker queues, re-sending
+    a request it lost, always with the same eval id and scenario); it reports every
+    submitted id back exactly once per ``submit`` as an :class:`EvalOutcome`, with
+    ``ok=False`` if it gave up. Duplicate or stale outcomes are tolerated (ignored).
+    """
+
+    def capacity(self) -> int:
+        """Number of submissions the pool accepts right now (>= 0)."""
+        ...
+
+    def submit(self, eval_id: int, scenario: Any, options: EvalOptions) -> None:
+        """Start evaluating ``scenario`` (a ``sa_qd_assist.core.scenario.Scenario``)."""
+        ...
+
+    def poll(self, timeout_s: float) -> list[EvalOutcome]:
+        """Wait up to ``timeout_s`` [s] for at least one outcome; return all ready ones."""
+        ...
+
+
+def eval_seed(run_seed: int, eval_id: int) -> int:
+    """Per-evaluation seed in [0, 2**32) derived from the run seed and the eval id."""
+    return int(np.random.SeedSequence([int(run_seed), int(eval_id)]).generate_state(1)[0])
