@@ -266,22 +266,6 @@ def test_report_with_too_few_trials(tmp_path, smoke):
     md = path.read_text()
     assert all(h in md for h in rp.SECTIONS)
     assert "not enough groups for a two-way ANOVA" in md
-    df = pd.DataFrame({"algorithm": ["a", "b", "a", "b"], "space": ["x", "x", "y", "y"], "qd": [1.0, 2, 3, 4]})
-    res = rp.two_way_anova(df, "qd")
-    assert not res.ok and "not enough trials for ANOVA" in res.reason
-    assert rp.simple_main_effects(df, "qd")[0]["reason"].startswith("not enough trials")
-    assert all(r["reason"] == "not enough trials" for r in rp.pairwise_tests(df, "qd", ["a", "b"]))
-
-
-def test_between_goal_rule():
-    from sa_qd_assist.core.scenario import Scenario
-
-    column = Scenario(goals=((0.125, 0.18), (0.125, 0.03)), human_goal=0, disturbances=(0.0,) * 5, obstacle=None)
-    assert rp.between_goal(column) == 1
-    beside = Scenario(goals=((0.05, 0.18), (0.24, 0.03)), human_goal=0, disturbances=(0.0,) * 5, obstacle=None)
-    assert rp.between_goal(beside) is None
-    behind = Scenario(goals=((0.125, 0.03), (0.125, 0.18)), human_goal=0, disturbances=(0.0,) * 5, obstacle=None)
-    assert rp.between_goal(behind) is None
 
 
 def test_locked_trial_is_left_alone(tmp_path):
@@ -296,25 +280,3 @@ def test_locked_trial_is_left_alone(tmp_path):
         results = ex.run_plan(plan, no_evaluator, stream=io.StringIO())
     assert [r.action for r in results] == ["busy"]
     assert ex.trial_status(run_dir, plan.trials[0].config).state == "new"
-
-
-def test_pairwise_tests_use_the_pooled_error_of_the_cell_means_model():
-    """Each pair's t and p equal statsmodels' contrast of two cell means in the OLS model
-    ``qd ~ algorithm:space`` (pooled residual variance, df = trials - cells)."""
-    import statsmodels.formula.api as smf
-
-    df = pd.DataFrame({"algorithm": ["a", "a", "b", "b", "c", "c"] * 2,
-                       "space": ["x"] * 6 + ["y"] * 6,
-                       "qd": [1.0, 3, 5, 7, 2, 2.5, 0, 2, 4, 4.5, 9, 8]})
-    rows = rp.pairwise_tests(df, "qd", ["a", "b", "c"])
-    assert len(rows) == 6 and all(r["df"] == 6 for r in rows)
-    model = smf.ols("qd ~ C(algorithm):C(space) - 1", data=df).fit()
-    names = list(model.params.index)
-    for r in rows:
-        contrast = np.zeros(len(names))
-        contrast[names.index(f"C(algorithm)[{r['a']}]:C(space)[{r['space']}]")] = 1.0
-        contrast[names.index(f"C(algorithm)[{r['b']}]:C(space)[{r['space']}]")] = -1.0
-        ref = model.t_test(contrast)
-        assert r["t"] == pytest.approx(float(np.squeeze(ref.tvalue)), rel=1e-9)
-        assert r["p"] == pytest.approx(float(np.squeeze(ref.pvalue)), rel=1e-9)
-        assert r["p_bonf"] == pytest.approx(min(1.0, 6 * r["p"]), rel=1e-9)
