@@ -26,11 +26,11 @@ def serve() -> int:
     node = rclpy.create_node("sa_qd_selfcheck_server")
 
     def handle(req: EvaluateScenario.Request, res: EvaluateScenario.Response):
-        res.ok = True
-        res.run_id = req.run_id
-        res.evaluation_id = req.evaluation_id
-        res.final_belief = [float(v) for v in req.scenario.goal_x]
-        res.worker_id = "selfcheck"
+        res.result.ok = True
+        res.result.run_id = req.run_id
+        res.result.evaluation_id = req.evaluation_id
+        res.result.final_belief = [float(v) for v in req.scenario.goal_x]
+        res.result.worker_id = "selfcheck"
         return res
 
     node.create_service(EvaluateScenario, SERVICE, handle)
@@ -80,7 +80,7 @@ def check(timeout_s: float) -> int:
             if not future.done():
                 print("selfcheck: no answer from the service", file=sys.stderr)
                 return 1
-            res = future.result()
+            res = future.result().result
             if not (res.ok and res.run_id == "selfcheck" and res.evaluation_id == 42
                     and list(res.final_belief) == [0.05, 0.2]):
                 print(f"selfcheck: wrong answer {res}", file=sys.stderr)

@@ -48,12 +48,19 @@ __all__ = [
 
 @dataclass(frozen=True)
 class MeasureSpec:
-    """Archive range and resolution of one measure.
+    """Archive range and resolution of one measure (one archive axis).
+
+    The one table of defaults is :data:`MEASURE_SPECS`; a run's behaviour space
+    (``sa_qd_master.search.spaces``) builds its axes from it, with the run's overrides.
 
     Attributes:
         name (str): measure name.
-        low (float), high (float): inclusive range, low < high.
-        bins (int): number of uniform archive cells along this measure, >= 1.
+        low (float), high (float): inclusive range, finite, low < high.
+        bins (int): number of uniform archive cells along this measure, an integer >= 1.
+
+    Raises:
+        ValueError: a bad range or bin count; the message starts with ``"<name>: "`` (the run
+            config turns it into ``measures.<name>.range`` / ``.bins``).
     """
 
     name: str
@@ -62,15 +69,15 @@ class MeasureSpec:
     bins: int
 
     def __post_init__(self) -> None:
-        if not (math.isfinite(self.low) and math.isfinite(self.high) and self.low < self.high):
+        if not (np.isfinite(self.low) and np.isfinite(self.high)) or self.low >= self.high:
             raise ValueError(
-                f"MeasureSpec {self.name}: expected finite low < high, "
-                f"got [{self.low}, {self.high}]"
+                f"{self.name}: expected a finite range low < high, got "
+                f"[{self.low}, {self.high}]"
             )
-        if isinstance(self.bins, bool) or int(self.bins) != self.bins or self.bins < 1:
-            raise ValueError(
-                f"MeasureSpec {self.name}: expected bins an integer >= 1, got {self.bins!r}"
-            )
+        if isinstance(self.bins, bool) or not isinstance(self.bins, (int, np.integer)):
+            raise ValueError(f"{self.name}: expected an integer number of bins, got {self.bins!r}")
+        if self.bins < 1:
+            raise ValueError(f"{self.name}: expected bins >= 1, got {self.bins}")
 
 
 MEASURE_SPECS: dict[str, MeasureSpec] = {

@@ -54,10 +54,10 @@ __all__ = [
 BASE_FRAME = "base_link"
 
 #: Keys of the result dict shared by the in-process and the ROS transport, in order
-#: (``EpisodeResult.to_dict()`` plus ``policy`` and ``wall_time``).
+#: (``EpisodeResult.to_dict()`` plus ``policy`` and ``wall_time``); ``measures`` are raw.
 RESULT_KEYS: tuple[str, ...] = (
-    "assessment", "reached", "collided", "ticks", "outcome", "measures", "clipped",
-    "raw_measures", "final_belief", "rate_hz", "sim", "policy", "wall_time",
+    "assessment", "reached", "collided", "ticks", "outcome", "measures",
+    "final_belief", "rate_hz", "sim", "policy", "wall_time",
 )
 
 
@@ -280,30 +280,25 @@ def scene_from_msg(m: sa_msg.Scene) -> Scene:
 
 # --- results --------------------------------------------------------------------------------
 def measures_msg(result: Mapping[str, Any]) -> sa_msg.Measures:
-    """``Measures`` from a result dict's ``measures`` / ``raw_measures`` / ``clipped``."""
-    m = sa_msg.Measures()
-    names = list(result.get("measures", {}))
-    raw = result.get("raw_measures", {})
-    clipped = set(result.get("clipped", []))
-    m.names = names
-    m.values = [float(result["measures"][n]) for n in names]
-    m.raw_values = [float(raw.get(n, result["measures"][n])) for n in names]
-    m.clipped = [n in clipped for n in names]
-    return m
+    """``Measures`` (names, raw values) from a result dict's ``measures``."""
+    measures = result.get("measures", {})
+    return sa_msg.Measures(names=list(measures), values=[float(v) for v in measures.values()])
 
 
 def result_msg(result: Mapping[str, Any] | None, *, ok: bool, error: str = "", run_id: str = "",
                evaluation_id: int = 0, bag_path: str = "", worker_id: str = "",
-               target: Any = None) -> Any:
-    """Fill an ``EvaluationResult`` (or ``target``: an ``EvaluateScenario.Response``, which has
-    the same fields) from a result dict (keys :data:`RESULT_KEYS`; None when it failed)."""
-    m = sa_msg.EvaluationResult() if target is None else target
+               policy: str = "", sim: str = "", rate_hz: float = 0.0) -> sa_msg.EvaluationResult:
+    """An ``EvaluationResult`` (the bag's last message; ``EvaluateScenario.Response.result``)
+    from a result dict (keys :data:`RESULT_KEYS`; None when it failed). ``policy``, ``sim`` and
+    ``rate_hz`` are the fallbacks for a failed evaluation (a result dict's own values win)."""
+    m = sa_msg.EvaluationResult()
     m.ok = bool(ok)
     m.error = str(error)
     m.run_id = str(run_id)
     m.evaluation_id = int(evaluation_id)
     m.bag_path = str(bag_path)
     m.worker_id = str(worker_id)
+    m.policy, m.sim, m.rate_hz = str(policy), str(sim), float(rate_hz)
     if result is not None:
         m.assessment = float(result["assessment"])
         m.measures = measures_msg(result)
@@ -320,11 +315,12 @@ def result_msg(result: Mapping[str, Any] | None, *, ok: bool, error: str = "", r
 
 
 def result_dict_from_msg(m: Any) -> dict[str, Any]:
-    """``EvaluationResult`` / ``EvaluateScenario.Response`` -> the result dict
-    (:data:`RESULT_KEYS`, then ``bag_path`` and ``worker_id``)."""
+    """``EvaluationResult`` (or an ``EvaluateScenario.Response``: its ``result``) -> the result
+    dict (:data:`RESULT_KEYS`, then ``bag_path`` and ``worker_id``)."""
+    if hasattr(m, "result") and not hasattr(m, "measures"):
+        m = m.result
     names = list(m.measures.names)
     values = [float(v) for v in m.measures.values]
-    raw = [float(v) for v in m.measures.raw_values] or values
     out: dict[str, Any] = {
         "assessment": float(m.assessment),
         "reached": bool(m.reached),
@@ -332,8 +328,6 @@ def result_dict_from_msg(m: Any) -> dict[str, Any]:
         "ticks": int(m.ticks),
         "outcome": str(m.outcome),
         "measures": dict(zip(names, values, strict=True)),
-        "clipped": [n for n, c in zip(names, m.measures.clipped, strict=True) if c],
-        "raw_measures": dict(zip(names, raw, strict=True)),
         "final_belief": [float(v) for v in m.final_belief],
         "rate_hz": float(m.rate_hz),
         "sim": str(m.sim),

@@ -187,7 +187,7 @@ class RosDispatcher:
                     w.in_flight.discard(eid)
                     w.answered += 1
                 try:
-                    res = f.future.result()
+                    res = f.future.result().result
                 except Exception as exc:  # transport failure: send again
                     f.future = None
                     self._lose(eid, f"call failed: {exc}")
@@ -246,8 +246,7 @@ def _outcome(res: Any, eval_id: int, run_id: str) -> EvalOutcome:
         return EvalOutcome.failure(eval_id, run_id, res.error or "worker reported failure",
                                    worker_id=res.worker_id, wall_time=res.wall_time)
     measures = dict(zip(list(res.measures.names), [float(v) for v in res.measures.values], strict=True))
-    clipped = tuple(n for n, c in zip(res.measures.names, res.measures.clipped, strict=True) if c)
     return EvalOutcome(eval_id=eval_id, run_id=run_id, ok=True, assessment=float(res.assessment),
-                       measures=measures, clipped=clipped, reached=bool(res.reached),
+                       measures=measures, reached=bool(res.reached),
                        collided=bool(res.collided), bag_path=res.bag_path or None,
                        worker_id=res.worker_id, wall_time=float(res.wall_time))

@@ -1,5 +1,8 @@
 """Run configuration: a validated dataclass, TOML load/save, CLI overrides.
 
+(Over 500 lines on purpose: every setting of a run, its default, unit and validation in
+one file, so a reader checks a configuration against one place.)
+
 Layout (TOML): top-level run keys, then one table per concern::
 
     algorithm = "map-elites"       # map-elites | cma-es | random | cma-me | cma-mae

@@ -57,8 +57,8 @@ class EvalOutcome:
         ok: True when the evaluation completed and the fields below are valid.
         error: Why it failed (ok=False): transport loss, timeout, worker crash, exception.
         assessment: Time to completion [s] (the objective), capped by the worker.
-        measures: ``{measure name: value}``; must contain the space's measures.
-        clipped: Names of measures the worker clipped into their range.
+        measures: ``{measure name: value}``, raw (the run's space clips them); must contain
+            the space's measures.
         reached: The end effector reached the human's goal.
         collided: The end effector touched the obstacle.
         bag_path: Recording of the episode, if any.
@@ -72,7 +72,6 @@ class EvalOutcome:
     error: str | None = None
     assessment: float | None = None
     measures: Mapping[str, float] = field(default_factory=dict)
-    clipped: tuple[str, ...] = ()
     reached: bool = False
     collided: bool = False
     bag_path: str | None = None
@@ -85,14 +84,13 @@ class EvalOutcome:
         """Successful outcome from an ``evaluate_fn`` result dict.
 
         ``result`` keys: ``assessment`` [s] and ``measures`` ({name: value}) required;
-        ``clipped`` (list of names), ``reached``, ``collided``, ``bag_path``,
+        ``reached``, ``collided``, ``bag_path``,
         ``wall_time`` optional.
         """
         return cls(
             eval_id=int(eval_id), run_id=run_id, ok=True,
             assessment=float(result["assessment"]),
             measures={str(k): float(v) for k, v in dict(result["measures"]).items()},
-            clipped=tuple(str(c) for c in result.get("clipped", ()) or ()),
             reached=bool(result.get("reached", False)),
             collided=bool(result.get("collided", False)),
             bag_path=result.get("bag_path"),

@@ -8,7 +8,7 @@ evaluates serially inside ``poll`` (deterministic order, handy for tests and deb
 ``evaluate_fn`` receives ``options.worker_options()`` (policy, sim, rate_hz; exactly what
 ``evaluate_scenario`` accepts), or ``options.to_dict()`` (adds run_id, seed) with
 ``full_options=True``. It must be picklable by reference (a module-level function) and its result
-dict must hold ``assessment`` [s] and ``measures`` ({name: value}); ``clipped``,
+dict must hold ``assessment`` [s] and ``measures`` ({name: value});
 ``reached``, ``collided``, ``bag_path`` are optional (see ``EvalOutcome.from_result``).
 An exception inside ``evaluate_fn`` and a crashed worker process both come back as
 ``ok=False`` outcomes (the search loop retries them); a crashed pool is recreated.

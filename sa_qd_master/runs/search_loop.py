@@ -265,13 +265,14 @@ class _Loop:
             self._failed(o, error)
             return
         now = time.time()
-        measures = {n: float(o.measures[n]) for n in self.search.space.measure_names}
-        extra = {k: float(v) for k, v in o.measures.items() if k not in measures}
+        values, clipped = self.search.space.clip(o.measures)  # the run's ranges, not the worker's
+        measures = {n: values[n] for n in self.search.space.measure_names}
+        extra = {k: float(v) for k, v in values.items() if k not in measures}
         record = EvaluationRecord(
             id=o.eval_id, run_id=self.run_id, issued_before_tell=self.search.n_issued,
             params=tuple(float(v) for v in flight.params), scenario=flight.scenario.to_dict(),
             assessment=float(o.assessment),  # type: ignore[arg-type]
-            measures=measures, other_measures=extra, clipped=tuple(o.clipped),
+            measures=measures, other_measures=extra, clipped=tuple(clipped),
             reached=bool(o.reached), collided=bool(o.collided), worker=o.worker_id,
             bag_path=o.bag_path, attempts=self.attempts.get(o.eval_id, 0) + 1,
             timings=Timings(wall_time_s=float(o.wall_time), latency_s=now - flight.submitted_at,
@@ -293,6 +294,7 @@ class _Loop:
             return f"malformed outcome: assessment {o.assessment!r} is not a finite number"
         try:
             self.search.space.measures_array(o.measures)
+            self.search.space.clip(o.measures)
         except (ValueError, TypeError) as exc:
             return f"malformed outcome: {exc}"
         return None

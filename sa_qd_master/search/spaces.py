@@ -2,7 +2,11 @@
 
 A :class:`BehaviourSpace` couples the archive's measure axes (names matching the
 worker's measure names, ranges, bins) with a :class:`ParamEncoding` that maps a flat
-search vector ``params (dim,)`` to a ``sa_qd_assist.core.scenario.Scenario``.
+search vector ``params (dim,)`` to a ``sa_qd_assist.core.scenario.Scenario``. Which measures
+a space has is chosen here; their default range and bins are the one table,
+``sa_qd_assist.core.measures.MEASURE_SPECS``, and the parameter bounds are the scenario
+ranges of ``sa_qd_assist.core.scenario``. The worker reports raw measures;
+:meth:`BehaviourSpace.clip` puts them into the run's ranges.
 
 Spaces (paper, Sec. "Behavioral Characteristics" and the obstacle experiment):
 
@@ -26,12 +30,19 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
-if TYPE_CHECKING:  # pragma: no cover - typing only
-    from sa_qd_assist.core.scenario import Scenario
+from sa_qd_assist.core.measures import MEASURE_SPECS, MeasureSpec, clip_measures
+from sa_qd_assist.core.scenario import (
+    DISTURBANCE_RANGE,
+    GOAL_X_RANGE,
+    GOAL_Y_RANGE,
+    N_DISTURBANCES,
+    Obstacle,
+    Scenario,
+)
 
 __all__ = [
     "DISTURBANCE_RANGE",
@@ -50,32 +61,14 @@ __all__ = [
     "make_space",
 ]
 
-#: Goal x (lateral) range [m], paper frame.
-GOAL_X_RANGE = (0.0, 0.25)
-#: Goal y (depth) range [m], paper frame.
-GOAL_Y_RANGE = (0.0, 0.2)
-#: Lateral disturbance of each intermediate human waypoint [m].
-DISTURBANCE_RANGE = (-0.05, 0.05)
-#: Number of intermediate waypoints (= disturbances).
-N_DISTURBANCES = 5
-
 SPACE_NAMES = ("distance-rationality", "distance-variation", "obstacle")
 
-# Default measure axes per space: (name, low, high, bins).
-_DEFAULT_MEASURES: dict[str, tuple[tuple[str, float, float, int], ...]] = {
-    "distance-rationality": (
-        ("goal_distance", 0.0, 0.32, 25),
-        ("rationality", 0.0, 1000.0, 101),
-    ),
-    "distance-variation": (
-        ("goal_distance", 0.0, 0.32, 25),
-        ("human_variation", 0.0, 0.112, 100),
-    ),
-    "obstacle": (
-        ("objects_x_distance", 0.0, 0.25, 25),
-        ("human_variation", 0.0, 0.112, 100),
-        ("collision", 0.0, 1.0, 2),
-    ),
+# Measure axes of each space, in axis order; their default (low, high, bins) are the
+# one table's, sa_qd_assist.core.measures.MEASURE_SPECS.
+_SPACE_MEASURES: dict[str, tuple[str, ...]] = {
+    "distance-rationality": ("goal_distance", "rationality"),
+    "distance-variation": ("goal_distance", "human_variation"),
+    "obstacle": ("objects_x_distance", "human_variation", "collision"),
 }
 _ALLOWED_GOALS = {
     "distance-rationality": (2, 3),
@@ -100,35 +93,14 @@ def default_goals(space: str) -> int:
 
 
 def default_measures(space: str) -> tuple[MeasureSpec, ...]:
-    """The paper's measure axes of a space."""
+    """The paper's measure axes of a space (entries of :data:`MEASURE_SPECS`)."""
     _check_space_name(space)
-    return tuple(MeasureSpec(n, lo, hi, b) for n, lo, hi, b in _DEFAULT_MEASURES[space])
+    return tuple(MEASURE_SPECS[n] for n in _SPACE_MEASURES[space])
 
 
 def _check_space_name(space: str) -> None:
     if space not in SPACE_NAMES:
         raise ValueError(f"space: expected one of {', '.join(SPACE_NAMES)}, got {space!r}")
-
-
-@dataclass(frozen=True)
-class MeasureSpec:
-    """One archive axis: measure ``name`` in ``[low, high]`` split into ``bins`` cells."""
-
-    name: str
-    low: float
-    high: float
-    bins: int
-
-    def __post_init__(self) -> None:
-        if not (np.isfinite(self.low) and np.isfinite(self.high)) or self.low >= self.high:
-            raise ValueError(
-                f"{self.name}: expected a finite range low < high, got "
-                f"[{self.low}, {self.high}]"
-            )
-        if isinstance(self.bins, bool) or not isinstance(self.bins, (int, np.integer)):
-            raise ValueError(f"{self.name}: expected an integer number of bins, got {self.bins!r}")
-        if self.bins < 1:
-            raise ValueError(f"{self.name}: expected bins >= 1, got {self.bins}")
 
 
 class ParamEncoding:
@@ -222,8 +194,6 @@ class GoalsEncoding(ParamEncoding):
         self.env_mask = np.arange(len(names)) < 2 * self.n_goals
 
     def to_scenario(self, params: np.ndarray) -> Scenario:
-        from sa_qd_assist.core.scenario import Scenario  # lazy: the worker package is optional
-
         p = self.check(params)
         goals = tuple((float(p[2 * i]), float(p[2 * i + 1])) for i in range(self.n_goals))
         dist = tuple(float(d) for d in p[2 * self.n_goals :])
@@ -264,8 +234,6 @@ class ObstacleEncoding(ParamEncoding):
         self.n_goals = 1
 
     def to_scenario(self, params: np.ndarray) -> Scenario:
-        from sa_qd_assist.core.scenario import Obstacle, Scenario  # lazy
-
         p = self.check(params)
         return Scenario(
             goals=((float(p[0]), self.goal_y),),
@@ -333,6 +301,32 @@ class BehaviourSpace:
             raise ValueError(f"measures: expected finite values, got {got}")
         return arr
 
+    def clip(self, measures: Mapping[str, float]) -> tuple[dict[str, float], list[str]]:
+        """Clip an evaluation's raw measures into the archive's ranges.
+
+        Each of this space's axis measures is clipped into the axis range (the run's
+        ``[measures.*]`` overrides included); every other measure of the one table
+        (:data:`~sa_qd_assist.core.measures.MEASURE_SPECS`) into the table's default range; a
+        name the table does not know passes unchanged. Values in range come back unchanged
+        (as float).
+
+        Args:
+            measures: ``{name: raw value}``, e.g. an episode result's ``measures``.
+        Returns:
+            ``(values, clipped)``: ``{name: float}`` with every key of ``measures``, in its
+            order, and the names (axis or not) whose value had to be clipped, in that order.
+        Raises:
+            ValueError: a NaN value of a known measure.
+        """
+        axes = {m.name: m for m in self.measures}
+        names = list(measures)
+        known = [n for n in names if n in axes or n in MEASURE_SPECS]
+        specs = [axes.get(n) or MEASURE_SPECS[n] for n in known]
+        values, clipped = clip_measures([measures[n] for n in known], specs)
+        out = {n: float(measures[n]) for n in names}
+        out.update({n: float(v) for n, v in zip(known, values, strict=True)})
+        return out, clipped
+
     def to_scenario(self, params: np.ndarray) -> Scenario:
         """``encoding.to_scenario(params)``."""
         return self.encoding.to_scenario(params)
@@ -370,12 +364,14 @@ def make_space(
         )
     ranges = dict(ranges or {})
     bins = dict(bins or {})
-    names = [m[0] for m in _DEFAULT_MEASURES[name]]
+    names = _SPACE_MEASURES[name]
     for key in list(ranges) + list(bins):
         if key not in names:
             raise ValueError(f"measures.{key}: not a measure of space {name!r} (measures: {', '.join(names)})")
     measures = []
-    for m_name, lo, hi, b in _DEFAULT_MEASURES[name]:
+    for m_name in names:
+        default = MEASURE_SPECS[m_name]
+        lo, hi, b = default.low, default.high, default.bins
         if m_name in ranges:
             r = ranges[m_name]
             if len(r) != 2:

@@ -23,8 +23,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--rate", type=float, default=None, metavar="HZ", help="control rate [Hz]")
     p.add_argument("--trace", metavar="OUT.json", help="write the per-tick trace here")
     p.add_argument("--plot", metavar="OUT.png", help="draw the scenario figure here")
-    p.add_argument("--transport", choices=("inprocess", "ros"), default="inprocess",
-                   help="inprocess (default) or ros: through a running worker (sa-qd worker)")
+    p.add_argument("--transport", choices=("local", "ros"), default="local",
+                   help="local (default): in this process; ros: through a running worker (sa-qd worker)")
     p.add_argument("--timeout", type=float, default=120.0, help="ROS transport timeout [s]")
 
 
@@ -56,7 +56,7 @@ def run(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     if args.transport == "ros":
         if want_trace:
-            print("sa-qd evaluate: --trace/--plot need --transport inprocess (the bag holds the "
+            print("sa-qd evaluate: --trace/--plot need --transport local (the bag holds the "
                   "ROS run; use sa-qd replay BAG --plot)", file=sys.stderr)
             return 2
         from sa_qd_worker.ros.ros_client import evaluate_over_ros

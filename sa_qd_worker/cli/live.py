@@ -35,7 +35,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--rate", type=float, default=None, metavar="HZ", help="control rate [Hz] (default 40)")
     p.add_argument("--sim", choices=("kinematic", "dynamic"), default="kinematic", help="simulation mode")
     p.add_argument("--namespace", default=DEFAULT_NS, help=f"namespace of the nodes (default {DEFAULT_NS})")
-    p.add_argument("--bag-dir", default=os.environ.get("SA_QD_BAG_DIR", "bags"), help="bag directory")
+    p.add_argument("--bag-dir", default=None,
+                   help="bag directory (default $SA_QD_BAG_DIR, else the data directory's bags/: "
+                        "$SA_QD_DATA_DIR, $XDG_DATA_HOME/sa-qd or ~/.local/share/sa-qd)")
     p.add_argument("--no-bag", action="store_true", help="do not write a bag")
     p.add_argument("--ready-timeout", type=float, default=10.0, help="wait for the nodes [s]")
     p.add_argument("--ros-args", dest="ros_args", nargs=argparse.REMAINDER, default=[],
@@ -60,15 +62,12 @@ def run(args: argparse.Namespace) -> int:
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.parameter import Parameter
-    from rclpy.serialization import serialize_message
 
     from sa_qd_assist.ros import conversions as cv
     from sa_qd_assist.ros.assistance_node import AssistanceNode
     from sa_qd_assist.ros.ros_common import TOPICS, spin_until_shutdown
-    from sa_qd_msgs.msg import EvaluationResult
-    from sa_qd_msgs.msg import Scenario as ScenarioMsg
-    from sa_qd_worker.ros.arm_node import ArmNode, EpisodeConfig, msgtype_name
-    from sa_qd_worker.ros.bag import BagRecorder, choose_bag_path
+    from sa_qd_worker.ros.arm_node import ArmNode, EpisodeConfig
+    from sa_qd_worker.ros.bag import EvaluationBag, default_bag_dir, msgtype_name
     from sa_qd_worker.ros.joy_teleop_node import JoyTeleopNode
 
     rclpy.init(args=["sa-qd-live", "--ros-args", *args.ros_args])
@@ -87,17 +86,14 @@ def run(args: argparse.Namespace) -> int:
     for node in nodes:
         executor.add_node(node)
 
-    recorder = None
-    topic_scenario = arm.resolve_topic_name(TOPICS["scenario"])
-    topic_result = arm.resolve_topic_name(TOPICS["result"])
+    bag = recorder = None
     if not args.no_bag:
-        path = choose_bag_path(Path(args.bag_dir).resolve(), "live", int(time.time()), "live")
-        recorder = BagRecorder(path, start_wall_ns=time.time_ns(), custom_data={
-            "sa_qd.format": "sa-qd-evaluation-1", "sa_qd.policy": args.policy, "sa_qd.mode": "live",
-            "sa_qd.scenario": scenario.to_json()})
-        recorder.add_topic(topic_scenario, msgtype_name(ScenarioMsg), latched=True)
-        recorder.add_topic(topic_result, msgtype_name(EvaluationResult), latched=True)
-        recorder.write(topic_scenario, 0, serialize_message(cv.scenario_msg(scenario)))
+        bag_dir = args.bag_dir or os.environ.get("SA_QD_BAG_DIR") or default_bag_dir()
+        bag = EvaluationBag(bag_dir, run_id="live", evaluation_id=int(time.time()), worker_id="live",
+                            scenario=scenario, scenario_topic=arm.resolve_topic_name(TOPICS["scenario"]),
+                            result_topic=arm.resolve_topic_name(TOPICS["result"]),
+                            custom_data={"sa_qd.policy": args.policy, "sa_qd.mode": "live"})
+        recorder = bag.recorder
 
     if recorder is not None and joy is not None:
         # The joystick input is part of the episode too: record it as it arrives.
@@ -136,12 +132,10 @@ def run(args: argparse.Namespace) -> int:
         result["wall_time"] = time.perf_counter() - t0
     msg = cv.result_msg(result, ok=result is not None, error=error or "", run_id="live", worker_id="live")
     out: dict[str, Any] = dict(result) if result is not None else {"ok": False, "error": error}
-    if recorder is not None:
+    if bag is not None:
         if result is None and error == "interrupted":
-            recorder.abort()  # stays *.partial: the episode never finished
+            bag.abort()  # stays *.partial: the episode never finished
         else:
-            msg.bag_path = str(recorder.path)
-            recorder.write(topic_result, arm.now_ns, serialize_message(msg))
-            out["bag_path"] = str(recorder.close())
+            out["bag_path"] = str(bag.finish(msg, arm.now_ns))
     print(json.dumps(out))
     return 0 if result is not None else 1

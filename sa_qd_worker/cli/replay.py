@@ -26,7 +26,7 @@ from typing import Any
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("bag", help="rosbag2 folder written by a worker (sa-qd worker / sa-qd live)")
-    p.add_argument("--rate", type=float, default=1.0, help="playback speed factor (default 1 = recorded pace)")
+    p.add_argument("--speed", type=float, default=1.0, help="playback speed factor (default 1 = recorded pace)")
     p.add_argument("--delay", type=float, default=0.5, help="wait before the first message [s] (discovery)")
     p.add_argument("--wait-for", action="append", default=[], metavar="TOPIC",
                    help="before playing, wait (max 30 s) until TOPIC has a subscriber (repeatable)")
@@ -165,8 +165,8 @@ def run(args: argparse.Namespace) -> int:
         print(f"sa-qd replay: {bag} is not a complete rosbag2 folder (no metadata.yaml; a *.partial "
               f"folder is an evaluation that never finished)", file=sys.stderr)
         return 2
-    if not args.rate > 0:
-        print(f"sa-qd replay: --rate: expected a value > 0, got {args.rate}", file=sys.stderr)
+    if not args.speed > 0:
+        print(f"sa-qd replay: --speed: expected a value > 0, got {args.speed}", file=sys.stderr)
         return 2
     msgs, latched = _load(bag)
     out: dict[str, Any] = {"bag": str(bag), "messages": len(msgs)}
@@ -183,7 +183,7 @@ def run(args: argparse.Namespace) -> int:
         return 2
     if args.play or not (args.resimulate or args.plot):
         try:
-            out["play"] = play(msgs, latched, rate=args.rate, delay=args.delay, ros_args=args.ros_args,
+            out["play"] = play(msgs, latched, rate=args.speed, delay=args.delay, ros_args=args.ros_args,
                                wait_for=args.wait_for)
         except ValueError as exc:
             print(f"sa-qd replay: {exc}", file=sys.stderr)

@@ -20,6 +20,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+from sa_qd_worker.ros.bag import default_bag_dir
 from sa_qd_worker.ros.request_options import ASSIST_CHOICES
 
 NODE_LAYOUTS = ("inprocess", "processes")
@@ -38,8 +39,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--nodes", choices=NODE_LAYOUTS, default=DEFAULT_NODES,
                    help=f"human/assistance nodes in the worker's executor or as child processes "
                         f"(default {DEFAULT_NODES})")
-    p.add_argument("--bag-dir", default=os.environ.get("SA_QD_BAG_DIR", "bags"),
-                   help="where evaluation bags go (default $SA_QD_BAG_DIR or ./bags)")
+    p.add_argument("--bag-dir", default=None,
+                   help="where evaluation bags go (default $SA_QD_BAG_DIR, else the data directory: "
+                        "$SA_QD_DATA_DIR, $XDG_DATA_HOME/sa-qd or ~/.local/share/sa-qd, then bags/)")
     p.add_argument("--no-bags", action="store_true", help="never write bags")
     p.add_argument("--sim", choices=("kinematic", "dynamic"), default="kinematic",
                    help="default simulation mode (a request's options_json.sim overrides it)")
@@ -233,7 +235,8 @@ class WorkerStack:
 
 def run(args: argparse.Namespace) -> int:
     worker_id = args.worker_id or f"w{os.getpid()}"
-    bag_dir = None if args.no_bags else Path(args.bag_dir).resolve()
+    bag_root = args.bag_dir or os.environ.get("SA_QD_BAG_DIR") or default_bag_dir()
+    bag_dir = None if args.no_bags else Path(bag_root).resolve()
     try:
         stack = WorkerStack(worker_id=worker_id, assist=args.assist, nodes=args.nodes, bag_dir=bag_dir,
                             sim=args.sim, ros_args=args.ros_args, prefix=args.prefix, executor=args.executor)

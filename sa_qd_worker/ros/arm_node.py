@@ -19,7 +19,9 @@ Every message it publishes or receives during an episode goes to the episode's b
 (the recorder is given by the worker): it sees every topic of the contract, so no extra
 recording subscriptions are needed. Run alone::
 
-    python -m sa_qd_worker.ros.arm_node --ros-args -p scenario:=scenario.json -p lockstep:=false
+    sa-qd-arm-node --ros-args -p scenario:=scenario.json -p lockstep:=false
+
+(or ``python -m sa_qd_worker.ros.arm_node ...``).
 """
 
 from __future__ import annotations
@@ -49,7 +51,7 @@ from sa_qd_assist.ros.ros_common import (
     subscription,
 )
 from sa_qd_msgs.msg import Belief, EpisodeAck, EpisodeStart, Scene
-from sa_qd_worker.ros.bag import joint_state_cdr
+from sa_qd_worker.ros.bag import joint_state_cdr, msgtype_name
 from sa_qd_worker.sim.episode import DEFAULT_RATE_HZ, SIM_MODES, Episode, shared_arm
 from sa_qd_worker.sim.lockstep import TickInputs
 
@@ -64,12 +66,6 @@ _PUBLISHED = (
 _SUBSCRIBED = (
     ("robot_cmd", Twist), ("user_cmd", Twist), ("belief", Belief), ("episode_ack", EpisodeAck),
 )
-
-
-def msgtype_name(cls: type) -> str:
-    """``geometry_msgs/msg/Twist`` for the generated class ``Twist``."""
-    module = cls.__module__.split(".")
-    return f"{module[0]}/msg/{cls.__name__}"
 
 
 class EpisodeConfig:

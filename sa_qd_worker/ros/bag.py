@@ -1,10 +1,17 @@
-"""Evaluation bags: rosbag2 folders with MCAP storage, written with ``rosbags`` (no rclpy).
+"""Evaluation bags: rosbag2 folders with MCAP storage, written with ``rosbags``.
 
 Layout: ``<bag_dir>/<run_id>/eval_<evaluation_id>_<worker_id>/`` holding ``metadata.yaml``
-and one ``.mcap`` file. While the episode runs the bag lives in
-``<final>.partial/<name>/``; only once the result is written and the writer closed is it
-renamed to ``<final>`` (an atomic rename on the same file system) and the empty
-``.partial`` folder removed. A worker that dies mid-episode therefore leaves a
+and one ``.mcap`` file (the name is built by :func:`choose_bag_path` only; ``sa-qd live``
+uses run id ``live``, worker id ``live`` and the Unix time as evaluation id). The default
+``bag_dir`` is :func:`default_bag_dir`, a data directory, never the current directory.
+
+:class:`EvaluationBag` is the one writer of an evaluation's bag, used by the worker service
+and by ``sa-qd live``: the scenario first (latched), then every episode message (the arm
+node writes through :attr:`EvaluationBag.recorder`), the ``EvaluationResult`` last.
+
+While the episode runs the bag lives in ``<final>.partial/<name>/``; only once the result
+is written and the writer closed is it renamed to ``<final>`` (an atomic rename on the
+same file system) and the empty ``.partial`` folder removed. A worker that dies mid-episode therefore leaves a
 ``*.partial`` folder, never a bag that looks complete (the rosbag2 ``metadata.yaml`` is also
 only written on close).
 
@@ -22,6 +29,7 @@ import contextlib
 import functools
 import os
 import shutil
+import time
 from collections.abc import Iterator, Mapping
 from pathlib import Path
 from typing import Any
@@ -31,11 +39,15 @@ from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.rosbag2.enums import CompressionFormat, CompressionMode
 
 __all__ = [
+    "BAG_FORMAT",
     "COMPRESSIONS",
     "BagRecorder",
+    "EvaluationBag",
     "choose_bag_path",
+    "default_bag_dir",
     "joint_state_cdr",
     "msg_dir",
+    "msgtype_name",
     "read_messages",
     "typestore",
 ]
@@ -44,6 +56,25 @@ __all__ = [
 COMPRESSIONS: tuple[str, ...] = ("zstd", "none")
 
 PARTIAL_SUFFIX = ".partial"
+#: ``metadata.yaml`` custom_data key ``sa_qd.format`` of an evaluation bag.
+BAG_FORMAT = "sa-qd-evaluation-2"
+
+
+def default_bag_dir() -> Path:
+    """Where evaluation bags go by default: ``$SA_QD_DATA_DIR/bags``, else
+    ``$XDG_DATA_HOME/sa-qd/bags``, else ``~/.local/share/sa-qd/bags`` (never relative to the
+    current directory; a relative ``$SA_QD_DATA_DIR`` / ``$XDG_DATA_HOME`` is made absolute)."""
+    data = os.environ.get("SA_QD_DATA_DIR")
+    if not data:
+        xdg = os.environ.get("XDG_DATA_HOME")
+        data = os.path.join(xdg, "sa-qd") if xdg else os.path.join(os.path.expanduser("~"), ".local", "share", "sa-qd")
+    return Path(data).expanduser().absolute() / "bags"
+
+
+def msgtype_name(cls: type) -> str:
+    """``geometry_msgs/msg/Twist`` for the generated class ``Twist``."""
+    module = cls.__module__.split(".")
+    return f"{module[0]}/msg/{cls.__name__}"
 
 
 def msg_dir() -> Path:
@@ -234,6 +265,66 @@ class BagRecorder:
         """Bytes on disk of the (closed) bag folder."""
         root = self.path if self.closed and self.path.exists() else self.partial_root
         return sum(p.stat().st_size for p in root.rglob("*") if p.is_file())
+
+
+class EvaluationBag:
+    """The bag of one evaluation: a fresh :func:`choose_bag_path` folder under ``bag_dir``,
+    the scenario written first, the ``EvaluationResult`` last (:meth:`finish`).
+
+    Args:
+        bag_dir: root folder of the bags (resolved to an absolute path).
+        run_id, evaluation_id, worker_id: name the folder (see :func:`choose_bag_path`).
+        scenario: the :class:`~sa_qd_assist.core.scenario.Scenario`; stored as the first
+            message of ``scenario_topic`` and as custom data ``sa_qd.scenario``.
+        scenario_topic, result_topic: fully-qualified topic names (both latched).
+        custom_data: more ``metadata.yaml`` custom data, between ``sa_qd.format`` and
+            ``sa_qd.scenario`` (e.g. ``sa_qd.policy``).
+        compression: see :data:`COMPRESSIONS`.
+
+    Attributes:
+        recorder (BagRecorder): the writer; the arm node writes the episode's messages with it.
+        open_s (float): wall time spent opening the bag [s].
+    """
+
+    def __init__(self, bag_dir: str | os.PathLike[str], *, run_id: str, evaluation_id: int, worker_id: str,
+                 scenario: Any, scenario_topic: str, result_topic: str,
+                 custom_data: Mapping[str, str] | None = None, compression: str = "zstd") -> None:
+        from rclpy.serialization import serialize_message
+
+        from sa_qd_assist.ros import conversions as cv
+        from sa_qd_msgs.msg import EvaluationResult
+        from sa_qd_msgs.msg import Scenario as ScenarioMsg
+
+        t0 = time.perf_counter()
+        custom = {"sa_qd.format": BAG_FORMAT, **dict(custom_data or {}), "sa_qd.scenario": scenario.to_json()}
+        path = choose_bag_path(Path(bag_dir).resolve(), run_id, evaluation_id, worker_id)
+        self.recorder = BagRecorder(path, start_wall_ns=time.time_ns(), compression=compression,
+                                    custom_data=custom)
+        self.result_topic = result_topic
+        self.recorder.add_topic(scenario_topic, msgtype_name(ScenarioMsg), latched=True)
+        self.recorder.add_topic(result_topic, msgtype_name(EvaluationResult), latched=True)
+        self.recorder.write(scenario_topic, 0, serialize_message(cv.scenario_msg(scenario)))
+        self.open_s = time.perf_counter() - t0
+
+    @property
+    def path(self) -> Path:
+        """The final bag folder."""
+        return self.recorder.path
+
+    def finish(self, result: Any, sim_ns: int, custom_data: Mapping[str, str] | None = None) -> Path:
+        """Set ``result.bag_path`` (an ``EvaluationResult``) to :attr:`path`, write it at sim
+        time ``sim_ns`` [ns], add ``custom_data``, close and rename; returns the final path."""
+        from rclpy.serialization import serialize_message
+
+        result.bag_path = str(self.path)
+        self.recorder.write(self.result_topic, sim_ns, serialize_message(result))
+        for k, v in (custom_data or {}).items():
+            self.recorder.set_custom_data(k, v)
+        return self.recorder.close()
+
+    def abort(self, *, remove: bool = False) -> None:
+        """Stop without a result: the ``.partial`` folder stays (or is removed)."""
+        self.recorder.abort(remove=remove)
 
 
 def joint_state_cdr(names: tuple[str, ...], q: Any, qd: Any, ns: int, frame_id: str) -> bytes:

@@ -106,7 +106,7 @@ class WorkerClient:
             raise
 
     def call(self, request: Any, *, timeout_s: float) -> Any:
-        """Send one request; returns the response.
+        """Send one request; returns the ``EvaluateScenario.Response`` (the answer is its ``result``).
 
         Raises:
             TimeoutError: no answer within ``timeout_s``.
@@ -131,7 +131,7 @@ class WorkerClient:
         from sa_qd_assist.ros import conversions as cv
 
         req = make_request(scenario, policy=policy, options=options, run_id=run_id, evaluation_id=evaluation_id)
-        res = self.call(req, timeout_s=timeout_s)
+        res = self.call(req, timeout_s=timeout_s).result
         if not res.ok:
             raise RuntimeError(f"worker {res.worker_id or self.worker_id}: {res.error}")
         return cv.result_dict_from_msg(res)
@@ -152,8 +152,10 @@ class WorkerClient:
 
 
 def _start_temporary_worker(policy: str, startup_timeout_s: float):
-    """Start ``sa-qd worker`` in a child process on this process's ROS domain; returns
-    (group, worker_id)."""
+    """Start ``sa-qd worker`` in a child process on this process's ROS domain, its bags in
+    ``$SA_QD_BAG_DIR`` or :func:`~sa_qd_worker.ros.bag.default_bag_dir` (never the current
+    directory); returns (group, worker_id)."""
+    from sa_qd_worker.ros.bag import default_bag_dir
     from sa_qd_worker.ros.processes import RosProcessGroup
 
     worker_id = f"tmp{os.getpid()}"
@@ -161,6 +163,7 @@ def _start_temporary_worker(policy: str, startup_timeout_s: float):
                             log_dir=os.environ.get("ROS_LOG_DIR") or None, localhost_only=False)
     group.python("-m", "sa_qd_master.cli.main", "worker", "--id", worker_id,
                  "--assist", policy if policy and policy != "external" else "ho",
+                 "--bag-dir", os.environ.get("SA_QD_BAG_DIR") or str(default_bag_dir()),
                  "--startup-timeout", str(startup_timeout_s), stdout=subprocess.DEVNULL, stderr=None)
     return group, worker_id
 

@@ -23,24 +23,20 @@ from pathlib import Path
 from typing import Any
 
 from rclpy.node import Node
-from rclpy.serialization import serialize_message
 
 from sa_qd_assist.core.scenario import Scenario, ScenarioError
 from sa_qd_assist.ros import conversions as cv
 from sa_qd_assist.ros.ros_common import LOCKSTEP_QOS, SERVICE_QOS, TOPICS, lean_node_kwargs, publisher, steady_clock
 from sa_qd_msgs.msg import EvaluationResult
-from sa_qd_msgs.msg import Scenario as ScenarioMsg
 from sa_qd_msgs.srv import EvaluateScenario
-from sa_qd_worker.ros.arm_node import ArmNode, EpisodeConfig, msgtype_name
-from sa_qd_worker.ros.bag import BagRecorder, choose_bag_path
+from sa_qd_worker.ros.arm_node import ArmNode, EpisodeConfig
+from sa_qd_worker.ros.bag import BAG_FORMAT, EvaluationBag
 from sa_qd_worker.ros.request_options import EvaluationOptions, parse_options, resolve_policy
 
 __all__ = ["BAG_FORMAT", "SERVICE_NAME", "PolicySetter", "WorkerNode", "latency_stats"]
 
 #: Relative name of the service; with the worker namespace ``/sa_qd/workers/<id>/evaluate``.
 SERVICE_NAME = "evaluate"
-#: ``metadata.yaml`` custom_data key ``sa_qd.format``.
-BAG_FORMAT = "sa-qd-evaluation-1"
 #: Poll period for new requests while idle [s].
 POLL_PERIOD_S = 0.005
 
@@ -59,8 +55,7 @@ class _Job:
     opts: EvaluationOptions | None = None
     scenario: Scenario | None = None
     config: EpisodeConfig | None = None
-    recorder: BagRecorder | None = None
-    bag_open_s: float = 0.0
+    bag: EvaluationBag | None = None
 
 
 class WorkerNode(Node):
@@ -159,27 +154,21 @@ class WorkerNode(Node):
     def _start(self, job: _Job) -> None:
         req, opts, scenario = job.request, job.opts, job.scenario
         if opts.record and self.bag_dir is not None:
-            t_bag = time.perf_counter()
-            custom = {
-                "sa_qd.format": BAG_FORMAT, "sa_qd.policy": job.policy, "sa_qd.worker_id": self.worker_id,
-                "sa_qd.run_id": req.run_id, "sa_qd.evaluation_id": str(req.evaluation_id),
-                "sa_qd.options": json.dumps(opts.to_dict()), "sa_qd.scenario": scenario.to_json(),
-            }
-            path = choose_bag_path(self.bag_dir, req.run_id, req.evaluation_id, self.worker_id)
-            job.recorder = rec = BagRecorder(path, start_wall_ns=time.time_ns(), compression=opts.compression,
-                                             custom_data=custom)
-            rec.add_topic(self._scenario_topic, msgtype_name(ScenarioMsg), latched=True)
-            rec.add_topic(self._result_topic, msgtype_name(EvaluationResult), latched=True)
-            rec.write(self._scenario_topic, 0, serialize_message(cv.scenario_msg(scenario)))
-            job.bag_open_s = time.perf_counter() - t_bag
+            job.bag = EvaluationBag(
+                self.bag_dir, run_id=req.run_id, evaluation_id=req.evaluation_id, worker_id=self.worker_id,
+                scenario=scenario, scenario_topic=self._scenario_topic, result_topic=self._result_topic,
+                compression=opts.compression, custom_data={
+                    "sa_qd.policy": job.policy, "sa_qd.worker_id": self.worker_id, "sa_qd.run_id": req.run_id,
+                    "sa_qd.evaluation_id": str(req.evaluation_id), "sa_qd.options": json.dumps(opts.to_dict()),
+                })
         try:
-            self.arm.start_episode(scenario, job.config, recorder=job.recorder,
+            self.arm.start_episode(scenario, job.config, recorder=job.bag.recorder if job.bag else None,
                                    on_done=lambda result, error: self._guarded(job, self._episode_done, job,
                                                                               result, error))
         except (RuntimeError, ValueError) as exc:
-            if job.recorder is not None:
-                job.recorder.abort(remove=True)
-                job.recorder = None
+            if job.bag is not None:
+                job.bag.abort(remove=True)
+                job.bag = None
             self._refuse(job, f"cannot start the episode: {exc}")
 
     def _episode_done(self, job: _Job, result: dict | None, error: str) -> None:
@@ -188,55 +177,49 @@ class WorkerNode(Node):
             result["policy"] = job.policy
             result["wall_time"] = time.perf_counter() - job.t0
         ok = result is not None
+        # One EvaluationResult: the bag's last message, the published result and the answer.
         msg = cv.result_msg(result, ok=ok, error=error, run_id=req.run_id, evaluation_id=req.evaluation_id,
-                            worker_id=self.worker_id)
-        if not ok:
-            msg.policy, msg.sim, msg.rate_hz = job.policy, opts.sim, opts.rate_hz
-        bag_path = ""
-        rec = job.recorder
-        if rec is not None:
+                            worker_id=self.worker_id, policy=job.policy, sim=opts.sim, rate_hz=opts.rate_hz)
+        bag = job.bag
+        if bag is not None:
             t_bag = time.perf_counter()
-            msg.bag_path = str(rec.path)
-            rec.write(self._result_topic, self.arm.now_ns, serialize_message(msg))
-            rec.set_custom_data("sa_qd.tick_latency_ms", json.dumps(latency_stats(self.arm.tick_latencies)))
-            bag_path = str(rec.close())
-            job.recorder = None
-            self.last_bag_stats = {"write_s": job.bag_open_s + time.perf_counter() - t_bag,
-                                   "bytes": rec.size_bytes, "messages": rec.count}
+            bag.finish(msg, self.arm.now_ns,
+                       {"sa_qd.tick_latency_ms": json.dumps(latency_stats(self.arm.tick_latencies))})
+            job.bag = None
+            self.last_bag_stats = {"write_s": bag.open_s + time.perf_counter() - t_bag,
+                                   "bytes": bag.recorder.size_bytes, "messages": bag.recorder.count}
         self._result_pub.publish(msg)
-        cv.result_msg(result, ok=ok, error=error, run_id=req.run_id, evaluation_id=req.evaluation_id,
-                      bag_path=bag_path, worker_id=self.worker_id, target=job.response)
+        job.response.result = msg
         if not ok:
-            job.response.policy, job.response.sim, job.response.rate_hz = job.policy, opts.sim, opts.rate_hz
             self.get_logger().warning(f"evaluation {req.evaluation_id} failed: {error}")
         self._reply(job)
 
     def _refuse(self, job: _Job, error: str) -> None:
         self.get_logger().warning(f"request refused: {error}")
-        job.response.ok = False
-        job.response.error = error
+        job.response.result.ok = False
+        job.response.result.error = error
         self._reply(job)
 
     def _fail(self, job: _Job, error: str) -> None:
         self.get_logger().error(f"evaluation {job.request.evaluation_id}: {error}")
-        if job.recorder is not None:
-            job.recorder.abort()
-            job.recorder = None
+        if job.bag is not None:
+            job.bag.abort()
+            job.bag = None
         self.arm.abort(error)
-        job.response.ok = False
-        job.response.error = error
+        job.response.result.ok = False
+        job.response.result.error = error
         self._reply(job)
 
     def _reply(self, job: _Job) -> None:
         if self._job is not job:
             return  # already answered
-        res = job.response
+        res = job.response.result
         res.run_id = job.request.run_id
         res.evaluation_id = job.request.evaluation_id
         res.worker_id = self.worker_id
         res.wall_time = time.perf_counter() - job.t0
         try:
-            self.service.send_response(res, job.header)
+            self.service.send_response(job.response, job.header)
         finally:
             self.evaluations += 1
             self._job = None

@@ -78,7 +78,12 @@ class Observation:
 
 @dataclass
 class EpisodeResult:
-    """The outcome of one episode (all plain values; ``to_dict`` is JSON-ready)."""
+    """The outcome of one episode (all plain values; ``to_dict`` is JSON-ready).
+
+    ``measures`` are the raw values of :func:`scenario_measures`, not clipped: the run's
+    behaviour space clips them into its own ranges
+    (``sa_qd_master.search.spaces.BehaviourSpace.clip``).
+    """
 
     assessment: float
     reached: bool
@@ -86,8 +91,6 @@ class EpisodeResult:
     ticks: int
     outcome: str
     measures: dict[str, float]
-    clipped: list[str]
-    raw_measures: dict[str, float]
     final_belief: list[float]
     rate_hz: float
     sim: str
@@ -101,8 +104,6 @@ class EpisodeResult:
             "ticks": self.ticks,
             "outcome": self.outcome,
             "measures": dict(self.measures),
-            "clipped": list(self.clipped),
-            "raw_measures": dict(self.raw_measures),
             "final_belief": list(self.final_belief),
             "rate_hz": self.rate_hz,
             "sim": self.sim,
@@ -128,14 +129,6 @@ def scenario_measures(scenario: Scenario, scene: Scene, collided: bool) -> dict[
     if scenario.obstacle is not None:
         out["objects_x_distance"] = measures_mod.objects_lateral_distance(scenario)
     return out
-
-
-def clip_all(raw: dict[str, float]) -> tuple[dict[str, float], list[str]]:
-    """Clip each measure into its range; returns the clipped values and the clipped names."""
-    names = list(raw)
-    specs = measures_mod.measure_specs(names)
-    values, clipped = measures_mod.clip_measures([raw[n] for n in names], specs)
-    return {n: float(v) for n, v in zip(names, values, strict=True)}, clipped
 
 
 class Episode:
@@ -246,8 +239,7 @@ class Episode:
         if not self.done:
             raise RuntimeError("result() called before the episode ended")
         assessment = self.tick * self.dt if self.reached else self.time_limit_s
-        raw = scenario_measures(self.scenario, self.scene, self.collided)
-        values, clipped = clip_all(raw)
+        measures = {n: float(v) for n, v in scenario_measures(self.scenario, self.scene, self.collided).items()}
         if self._belief is None:
             belief = [1.0 / self.scene.n_goals] * self.scene.n_goals
         else:
@@ -257,8 +249,8 @@ class Episode:
             self._trace["final_ee_pos"] = [pos.tolist()]
         return EpisodeResult(
             assessment=float(assessment), reached=self.reached, collided=self.collided,
-            ticks=self.tick, outcome=self._outcome(), measures=values, clipped=clipped,
-            raw_measures=raw, final_belief=belief, rate_hz=self.rate_hz,
+            ticks=self.tick, outcome=self._outcome(), measures=measures,
+            final_belief=belief, rate_hz=self.rate_hz,
             sim=getattr(self.arm, "mode", "kinematic"), trace=self._trace,
         )
 

@@ -156,10 +156,10 @@ def test_measure_specs_lookup():
 @pytest.mark.parametrize(
     "args, message",
     [
-        (("x", 1.0, 1.0, 2), "expected finite low < high"),
-        (("x", 0.0, 1.0, 0), "expected bins an integer >= 1"),
-        (("x", 0.0, math.inf, 2), "expected finite low < high"),
-        (("x", 0.0, 1.0, 2.5), "expected bins an integer"),
+        (("x", 1.0, 1.0, 2), r"^x: expected a finite range low < high, got \[1.0, 1.0\]"),
+        (("x", 0.0, 1.0, 0), r"^x: expected bins >= 1, got 0"),
+        (("x", 0.0, math.inf, 2), r"^x: expected a finite range low < high"),
+        (("x", 0.0, 1.0, 2.5), r"^x: expected an integer number of bins, got 2.5"),
     ],
     ids=["empty-range", "zero-bins", "inf-high", "fractional-bins"],
 )

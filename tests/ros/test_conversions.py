@@ -85,14 +85,21 @@ def test_twist_pose_belief_exact_and_serializable():
 
 def test_result_dict_round_trip():
     result = {"assessment": 2.5, "reached": True, "collided": False, "ticks": 100, "outcome": "reached",
-              "measures": {"goal_distance": 0.32, "rationality": 80.0}, "clipped": ["goal_distance"],
-              "raw_measures": {"goal_distance": 0.4, "rationality": 80.0}, "final_belief": [0.99, 0.01],
+              "measures": {"goal_distance": 0.4, "rationality": 80.0}, "final_belief": [0.99, 0.01],
               "rate_hz": 40.0, "sim": "kinematic", "policy": "ho", "wall_time": 0.5}
     m = cv.result_msg(result, ok=True, run_id="r", evaluation_id=3, bag_path="/b", worker_id="w")
     back = cv.result_dict_from_msg(m)
     assert {k: back[k] for k in result} == result
     assert back["bag_path"] == "/b" and back["worker_id"] == "w"
     assert list(back)[: len(cv.RESULT_KEYS)] == list(cv.RESULT_KEYS)
+    assert list(m.measures.names) == ["goal_distance", "rationality"] and list(m.measures.values) == [0.4, 80.0]
+
+
+def test_failed_result_msg_keeps_the_request_fallbacks():
+    m = cv.result_msg(None, ok=False, error="boom", run_id="r", evaluation_id=4, worker_id="w",
+                      policy="ho", sim="dynamic", rate_hz=20.0)
+    assert (m.ok, m.error, m.run_id, m.evaluation_id, m.worker_id) == (False, "boom", "r", 4, "w")
+    assert (m.policy, m.sim, m.rate_hz) == ("ho", "dynamic", 20.0) and list(m.measures.names) == []
 
 
 def test_new_messages_serialize():

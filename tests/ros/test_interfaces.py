@@ -46,7 +46,6 @@ def _filled(cls):
     elif cls is msg.Measures:
         m.names = ["goal_distance", "human_variation"]
         m.values = [0.1, 0.05]
-        m.clipped = [False, True]
     elif cls is msg.EvaluationResult:
         m.run_id, m.evaluation_id, m.ok, m.error = "run", 12, True, ""
         m.assessment, m.reached, m.collided, m.ticks = 4.25, True, False, 170
@@ -84,7 +83,8 @@ def test_message_serialization_round_trip(name):
 def test_service_types_round_trip():
     from rclpy.serialization import deserialize_message, serialize_message
 
-    from sa_qd_msgs.msg import Scenario
+    from sa_qd_msgs import msg
+    from sa_qd_msgs.msg import EvaluationResult, Scenario
     from sa_qd_msgs.srv import EvaluateScenario
 
     req = EvaluateScenario.Request(run_id="r", evaluation_id=5, policy="ho",
@@ -92,13 +92,15 @@ def test_service_types_round_trip():
     req.scenario = _filled(Scenario)
     back = deserialize_message(serialize_message(req), EvaluateScenario.Request)
     assert _same(req, back)
-    res = EvaluateScenario.Response(ok=False, error="scenario.goal_x[0]: bad", run_id="r",
-                                    evaluation_id=5, assessment=10.0, ticks=3)
-    res.measures.names = ["collision"]
-    res.measures.values = [1.0]
-    res.measures.clipped = [False]
+    res = EvaluateScenario.Response()
+    res.result = _filled(EvaluationResult)
+    res.result.ok, res.result.error = False, "scenario.goal_x[0]: bad"
     back = deserialize_message(serialize_message(res), EvaluateScenario.Response)
     assert _same(res, back)
+    assert back.result.measures.names == ["goal_distance", "human_variation"]
+    # the response carries exactly one EvaluationResult, not a copy of its fields
+    assert list(EvaluateScenario.Response.get_fields_and_field_types()) == ["result"]
+    assert set(msg.Measures.get_fields_and_field_types()) == {"names", "values"}
 
 
 @pytest.mark.ros

@@ -37,10 +37,10 @@ def test_malformed_requests_refused_then_served(start_worker):
         not_json.options_json = "{rate_hz"
         cases.append((not_json, "options_json: invalid JSON"))
         for req, reason in cases:
-            res = client.call(req, timeout_s=20)
+            res = client.call(req, timeout_s=20).result
             assert not res.ok and reason in res.error, res.error
             assert res.worker_id == "w1"
-        res = client.call(make_request(good, run_id="r", evaluation_id=2), timeout_s=60)
+        res = client.call(make_request(good, run_id="r", evaluation_id=2), timeout_s=60).result
         assert res.ok and res.ticks > 0 and res.run_id == "r" and res.evaluation_id == 2
 
 

@@ -51,7 +51,7 @@ def test_replay_republishes_recorded_messages(start_worker, start_node, ros_grou
     counter = start_node("raw_counter.py", str(out), *specs, ready="counter ready")
     log = tmp_path / "replay.log"
     t0 = time.monotonic()
-    replay = ros_group.python("-m", "sa_qd_master.cli.main", "replay", str(bag), "--rate", "4", "--delay", "0.2",
+    replay = ros_group.python("-m", "sa_qd_master.cli.main", "replay", str(bag), "--speed", "4", "--delay", "0.2",
                               *[a for t in counted for a in ("--wait-for", t)],
                               "--ros-args", "-r", f"{ns}/clock:=/replayed_clock",
                               name="replay", stdout=log.open("wb"), cwd=str(ROOT))

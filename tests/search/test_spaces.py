@@ -94,3 +94,51 @@ def test_obstacle_encoding_validation():
 
 def test_space_names():
     assert SPACE_NAMES == ("distance-rationality", "distance-variation", "obstacle")
+
+
+def test_one_table_of_measures_and_ranges():
+    from sa_qd_assist.core import measures, scenario
+    from sa_qd_master.search import spaces
+
+    assert spaces.MeasureSpec is measures.MeasureSpec
+    for name in SPACE_NAMES:
+        space = make_space(name)
+        assert space.measures == spaces.default_measures(name)
+        assert all(m == measures.MEASURE_SPECS[m.name] for m in space.measures)
+    for const in ("GOAL_X_RANGE", "GOAL_Y_RANGE", "DISTURBANCE_RANGE", "N_DISTURBANCES"):
+        assert getattr(spaces, const) is getattr(scenario, const)
+
+
+def test_clip_axes_into_the_space_others_into_the_table():
+    raw = {"human_variation": 0.2, "rationality": -1.0, "collision": 1.0, "objects_x_distance": 0.30,
+           "custom": 7.0}
+    values, clipped = make_space("obstacle").clip(raw)
+    assert list(values) == list(raw)  # every key, in order
+    assert values == {"human_variation": 0.112, "rationality": 0.0, "collision": 1.0,
+                      "objects_x_distance": 0.25, "custom": 7.0}
+    assert clipped == ["human_variation", "rationality", "objects_x_distance"]  # in the mapping's order
+    wide = make_space("obstacle", ranges={"objects_x_distance": (0.0, 0.4), "human_variation": (0.0, 0.3)})
+    values, clipped = wide.clip(raw)
+    assert values["objects_x_distance"] == 0.30 and values["human_variation"] == 0.2
+    assert values["rationality"] == 0.0 and clipped == ["rationality"]  # not an axis: the table's range
+    narrow = make_space("distance-rationality", ranges={"goal_distance": (0.0, 0.1)})
+    values, clipped = narrow.clip({"goal_distance": 0.2, "human_variation": 0.05, "rationality": 80.0})
+    assert values == {"goal_distance": 0.1, "human_variation": 0.05, "rationality": 80.0}
+    assert clipped == ["goal_distance"]
+    with pytest.raises(ValueError, match="NaN"):
+        narrow.clip({"goal_distance": float("nan"), "rationality": 1.0})
+
+
+def test_clip_default_space_matches_the_table_clip_bit_for_bit():
+    from sa_qd_assist.core.measures import clip_measures, measure_specs
+
+    rng = np.random.default_rng(3)
+    for _ in range(200):
+        raw = {"goal_distance": float(rng.uniform(-0.1, 0.5)), "human_variation": float(rng.uniform(0, 0.2)),
+               "rationality": float(rng.choice([0.0, 10.0, 1000.0, 1010.0])), "collision": float(rng.integers(2)),
+               "objects_x_distance": float(rng.uniform(0, 0.45))}
+        names = list(raw)
+        want, want_clipped = clip_measures([raw[n] for n in names], measure_specs(names))
+        for space in SPACE_NAMES:
+            values, clipped = make_space(space).clip(raw)
+            assert [values[n] for n in names] == want.tolist() and clipped == want_clipped

@@ -11,6 +11,7 @@ import pytest
 
 from sa_qd_assist.core.scenario import Scenario, load_scenario
 from sa_qd_assist.policies.registry import POLICY_NAMES
+from sa_qd_master.search.spaces import make_space
 from sa_qd_worker.sim.episode import TIME_LIMIT_S, Episode, evaluate_scenario, run_episode
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -59,15 +60,18 @@ def test_measures_in_result_match_formulas():
     assert res.measures["human_variation"] == pytest.approx(0.05)
     assert 0.0 <= res.measures["rationality"] <= 1000.0
     assert res.measures["collision"] == 0.0
-    assert res.clipped == []
+    assert "clipped" not in res.to_dict() and "raw_measures" not in res.to_dict()
 
 
-def test_out_of_range_measure_is_clipped_and_reported():
-    # goals at opposite corners: hypot(0.25, 0.2) = 0.3202 > 0.32, the range's top
+def test_out_of_range_measure_is_reported_raw_and_clipped_by_the_space():
+    # goals at opposite corners: hypot(0.25, 0.2) = 0.3202 > 0.32, the default range's top
     res = run_episode(_sc([[0.0, 0.0], [0.25, 0.2]], 0), "ho-nolinear")
-    assert res.raw_measures["goal_distance"] == pytest.approx(0.320156, abs=1e-6)
-    assert res.measures["goal_distance"] == 0.32
-    assert res.clipped == ["goal_distance"]
+    assert res.measures["goal_distance"] == pytest.approx(0.320156, abs=1e-6)  # raw
+    values, clipped = make_space("distance-rationality").clip(res.measures)
+    assert values["goal_distance"] == 0.32
+    assert clipped == ["goal_distance"]
+    values, clipped = make_space("distance-rationality", ranges={"goal_distance": (0.0, 0.4)}).clip(res.measures)
+    assert values["goal_distance"] == res.measures["goal_distance"] and clipped == []
 
 
 def test_same_scenario_twice_is_bit_identical():
