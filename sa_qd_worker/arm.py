@@ -53,6 +53,8 @@ from typing import Any
 
 import numpy as np
 import pybullet
+from numpy.linalg import _umath_linalg
+
 
 from sa_qd_assist import frame
 
@@ -160,6 +162,17 @@ def _quat_exp(wx: float, wy: float, wz: float) -> tuple[float, float, float, flo
 def _quat_normalized(q: tuple[float, ...]) -> tuple[float, float, float, float]:
     n = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
     return (q[0] / n, q[1] / n, q[2] / n, q[3] / n)
+
+
+def _solve(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``np.linalg.solve(a, b)`` for a (6, 6) float64 matrix and a (6,) float64 vector.
+
+    Calls the LAPACK gufunc behind ``np.linalg.solve`` directly (the same routine, so the
+    same bits) without its ~3 us of argument handling and ``errstate`` set-up. Only for
+    well-conditioned ``a`` (the damped ``J J^T + DLS_DAMPING^2 I`` is positive definite):
+    a singular matrix would give nan with a RuntimeWarning instead of ``LinAlgError``.
+    """
+    return _umath_linalg.solve1(a, b, signature="dd->d")
 
 
 # ----------------------------------------------------------------------------- the arm
@@ -587,7 +600,9 @@ class JacoArm:
             [vx + kp * ex, vy + kp * ey, vz + kp * ez, wx + ko * ox, wy + ko * oy, wz + ko * oz]
         )
         jac = self._jacobian(self._q)
-        qdot = (jac.T @ np.linalg.solve(jac @ jac.T + self._damping, xdot)).tolist()
+        a = jac @ jac.T
+        a += self._damping
+        qdot = (jac.T @ _solve(a, xdot)).tolist()
         ratio = max(abs(a) * b for a, b in zip(qdot, self._inv_vlim, strict=True))
         if ratio > VELOCITY_LIMIT_FRACTION:
             k = VELOCITY_LIMIT_FRACTION / ratio
@@ -598,6 +613,11 @@ class JacoArm:
         """Grasp-point pose, base frame: (position (3,) [m], xyzw quaternion (4,)), float64."""
         self._check_open()
         return np.array(self._pos, dtype=np.float64), np.array(self._quat, dtype=np.float64)
+
+    def ee_pose_floats(self) -> tuple[tuple[float, float, float], tuple[float, float, float, float]]:
+        """:meth:`ee_pose` as tuples of Python floats: (position 3-tuple [m], xyzw 4-tuple)."""
+        self._check_open()
+        return self._pos, self._quat
 
     def reference_pose(self) -> tuple[np.ndarray, np.ndarray]:
         """The integrated reference being tracked: (position (3,) [m], xyzw quaternion (4,))."""

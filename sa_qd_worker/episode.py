@@ -167,6 +167,8 @@ class Episode:
         self._last_user: np.ndarray | None = None
         self._last_robot: np.ndarray | None = None
         self._goal = self.scene.goals[scenario.human_goal]
+        #: the human goal's target positions as 3-tuples [m]
+        self._targets: list[tuple[float, float, float]] = [tuple(t) for t in self._goal.targets.tolist()]
         self._trace: dict[str, list] | None = None
         if trace:
             self._trace = {k: [] for k in ("t", "ee_pos", "user_twist", "robot_twist", "belief")}
@@ -180,10 +182,12 @@ class Episode:
         return Observation(self.tick, self.tick * self.dt, pos, quat, q, qd)
 
     def _check_reached(self) -> None:
-        pos, quat = self.arm.ee_pose()
-        d = np.linalg.norm(self._goal.targets - pos[None, :], axis=1)
-        for k in range(self._goal.n_targets):
-            if d[k] <= REACH_DISTANCE and _quat_angle(quat, self._goal.target_quats[k]) <= REACH_ANGLE:
+        # distance as numpy's norm(targets - pos, axis=1) sums it: ((dx^2 + dy^2) + dz^2)
+        (px, py, pz), quat = self.arm.ee_pose_floats()
+        for k, (tx, ty, tz) in enumerate(self._targets):
+            dx, dy, dz = tx - px, ty - py, tz - pz
+            if math.sqrt(dx * dx + dy * dy + dz * dz) <= REACH_DISTANCE and \
+                    _quat_angle(np.array(quat), self._goal.target_quats[k]) <= REACH_ANGLE:
                 self.reached = True
                 self.done = True
                 return
@@ -202,7 +206,7 @@ class Episode:
         if self.done:
             raise RuntimeError("advance() called after the episode ended")
         twist = np.asarray(robot_twist, dtype=np.float64)
-        if twist.shape != (6,) or not np.all(np.isfinite(twist)):
+        if twist.shape != (6,) or not all(map(math.isfinite, twist.tolist())):
             raise ValueError(f"robot_twist: expected a finite (6,) array, got {twist!r}")
         if belief is not None:
             self._belief = np.array(belief, dtype=np.float64)

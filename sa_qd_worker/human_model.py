@@ -43,6 +43,8 @@ once it is current the user keeps steering towards it.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from sa_qd_assist import frame, obstacle_path
@@ -133,6 +135,11 @@ class SimulatedHuman:
         self._segment_dirs = seg
         self._target = target
         self._index = 1
+        # Per-tick state as Python floats; the norms and dot products are numpy's
+        # (np.linalg.norm(v) is sqrt(v.dot(v)), a BLAS ddot, whose rounding differs from a
+        # Python sum of products), taken on a preallocated (3,) buffer whose z stays 0.
+        self._wp: list[list[float]] = waypoints.tolist()
+        self._buf = np.zeros(3)
 
     @property
     def waypoints(self) -> np.ndarray:
@@ -163,14 +170,15 @@ class SimulatedHuman:
         """Restart from the first intermediate waypoint."""
         self._index = 1
 
-    def _advance(self, ee_pos: np.ndarray) -> None:
-        last = len(self._waypoints) - 1
+    def _advance(self, x: float, y: float) -> None:
+        """Pass the waypoints due for the end effector at horizontal position (x, y) [m]."""
+        last = len(self._wp) - 1
+        buf = self._buf
         while self._index < last:
-            offset = ee_pos - self._waypoints[self._index]
-            offset[2] = 0.0
-            near = float(np.linalg.norm(offset)) <= ADVANCE_RADIUS
-            past = float(np.dot(offset, self._segment_dirs[self._index])) > 0.0
-            if not (near or past):
+            wx, wy, _ = self._wp[self._index]
+            buf[0], buf[1] = x - wx, y - wy  # buf[2] stays 0: horizontal offset
+            near = math.sqrt(buf.dot(buf)) <= ADVANCE_RADIUS
+            if not (near or buf.dot(self._segment_dirs[self._index]) > 0.0):  # near or past
                 break
             self._index += 1
 
@@ -185,17 +193,19 @@ class SimulatedHuman:
         Raises:
             ValueError: ``ee_pos`` not a finite (3,) array.
         """
-        ee = np.array(ee_pos, dtype=np.float64)
-        if ee.shape != (3,) or not np.all(np.isfinite(ee)):
+        ee = np.asarray(ee_pos, dtype=np.float64)
+        if ee.shape != (3,) or not all(map(math.isfinite, ee.tolist())):
             raise ValueError(
                 f"ee_pos: expected a finite (3,) array, got shape {ee.shape} {ee.tolist()}"
             )
-        self._advance(ee)
-        cmd = HUMAN_GAIN * (self._waypoints[self._index] - ee)
-        cmd[2] = 0.0
-        norm = float(np.linalg.norm(cmd))
+        x, y, _ = ee.tolist()
+        self._advance(x, y)
+        wx, wy, _ = self._wp[self._index]
+        buf = self._buf
+        cx, cy = HUMAN_GAIN * (wx - x), HUMAN_GAIN * (wy - y)
+        buf[0], buf[1] = cx, cy  # the command, vertical component 0
+        norm = math.sqrt(buf.dot(buf))
         if norm > HUMAN_CLIP_NORM:
-            cmd *= HUMAN_CLIP_NORM / norm
-        twist = np.zeros(6)
-        twist[:3] = USER_TRANSLATION_SCALE * cmd
-        return twist
+            k = HUMAN_CLIP_NORM / norm
+            cx, cy = cx * k, cy * k
+        return np.array((USER_TRANSLATION_SCALE * cx, USER_TRANSLATION_SCALE * cy, 0.0, 0.0, 0.0, 0.0))
