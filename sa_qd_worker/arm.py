@@ -55,7 +55,6 @@ import numpy as np
 import pybullet
 from numpy.linalg import _umath_linalg
 
-
 from sa_qd_assist import frame
 
 __all__ = [
