@@ -183,9 +183,9 @@ class GoalEvaluator:
         goals = tuple(scene.goals)
         if len(goals) < 1:
             raise ValueError("scene.goals: expected at least 1 goal, got 0")
-        #: per goal, its targets as (position 3-tuple [m], unit xyzw quaternion 4-tuple): the
-        #: per-episode constants of the scalar per-tick path
-        self._goal_targets: list[list[tuple[Vec3, Quat]]] = []
+        #: per goal, its targets as (position 3-tuple [m], unit xyzw quaternion 4-tuple, end half
+        #: of the wrapping path or None): the per-episode constants of the scalar per-tick path
+        self._goal_targets: list[list[tuple[Vec3, Quat, obstacle_path.PathEnd | None]]] = []
         for i, g in enumerate(goals):
             t = np.asarray(g.targets, dtype=np.float64)
             q = np.asarray(g.target_quats, dtype=np.float64)
@@ -199,7 +199,7 @@ class GoalEvaluator:
                 )
             q = q / np.linalg.norm(q, axis=1, keepdims=True)
             q = q / np.sqrt(np.sum(q * q, axis=1, keepdims=True))  # again, as rotation_vector_between did per tick
-            self._goal_targets.append([(tuple(tk), tuple(qk)) for tk, qk in zip(t.tolist(), q.tolist(), strict=True)])
+            self._goal_targets.append([(tuple(tk), tuple(qk), None) for tk, qk in zip(t.tolist(), q.tolist(), strict=True)])
         self.n_goals = len(goals)
         self.linear = bool(linear)
         self.apply_time = float(action_apply_time)
@@ -218,6 +218,11 @@ class GoalEvaluator:
             self._center = tuple(self.obstacle_center.tolist())
         #: sphere radius inflated by the path margin [m]
         self._path_radius = self.obstacle_radius + float(path_margin)
+        if self.use_obstacle:  # each target's end half of the wrapping paths, once per episode
+            self._goal_targets = [
+                [(t, tq, obstacle_path.path_end(t, self._center, self._path_radius)) for t, tq, _ in targets]
+                for targets in self._goal_targets
+            ]
 
     # -- per tick, scalar
     def _evaluate(self, p: Vec3, q: Quat, u: Twist) -> RawEvaluation:
@@ -228,34 +233,39 @@ class GoalEvaluator:
         use_obstacle, center, path_radius = self.use_obstacle, self._center, self._path_radius
         pa = (p[0] + u[0] * T, p[1] + u[1] * T, p[2] + u[2] * T)  # after the user's action
         qa = costs.rotate_quat_tuple(q, (u[3], u[4], u[5]), T)
+        same_rotation = qa is q  # no rotation commanded: the angles after = the angles now
         q_conj = (-q[0], -q[1], -q[2], q[3])
         qa_conj = (-qa[0], -qa[1], -qa[2], qa[3])
+        if use_obstacle:  # the start halves of the paths from p and from pa, shared by all targets
+            start_now = obstacle_path.path_start(p, center, path_radius)
+            start_after = obstacle_path.path_start(pa, center, path_radius)
         values: list[float] = []
         q_values: list[float] = []
         actions: list[Twist] = []
         best_targets: list[int] = []
         for targets in self._goal_targets:
             best_v = 0.0
-            for k, (t, tq) in enumerate(targets):
+            for k, (t, tq, end) in enumerate(targets):
                 # V at the current state
                 if use_obstacle:
-                    d_now = obstacle_path.fast_path(p, t, center, path_radius).length()
+                    d_now = obstacle_path.split_path(start_now, end, p, t, center, path_radius).length()
                 else:
                     dx, dy, dz = t[0] - p[0], t[1] - p[1], t[2] - p[2]
                     d_now = math.sqrt(dx * dx + dy * dy + dz * dz)
-                th_now = costs.rotation_vector_tuple(tq, q_conj)[3]
+                r_now = costs.rotation_vector_tuple(tq, q_conj)
+                th_now = r_now[3]
                 v = trans.value(d_now) + rot.value(th_now)
                 if k > 0 and not v < best_v:  # the first target with the lowest V wins (numpy.argmin)
                     continue
                 # Q (and, below, the action) from the state after the user's action: best target only
                 path_after = None
                 if use_obstacle:
-                    path_after = obstacle_path.fast_path(pa, t, center, path_radius)
+                    path_after = obstacle_path.split_path(start_after, end, pa, t, center, path_radius)
                     d_after = path_after.length()
                 else:
                     dx, dy, dz = t[0] - pa[0], t[1] - pa[1], t[2] - pa[2]
                     d_after = math.sqrt(dx * dx + dy * dy + dz * dz)
-                r_after = costs.rotation_vector_tuple(tq, qa_conj)
+                r_after = r_now if same_rotation else costs.rotation_vector_tuple(tq, qa_conj)
                 th_after = r_after[3]
                 qv = trans.cost(d_now) + rot.cost(th_now) + trans.value(d_after) + rot.value(th_after)
                 best_v, best_q, best_k = v, qv, k

@@ -196,6 +196,140 @@ def fast_path(a: Vec3, b: Vec3, center: Vec3, inflated_radius: float) -> _Path:
     return _Path(a, b, center, inflated_radius)
 
 
+# --------------------------------------------------------------------------- split fast path
+# The policies resolve paths from 1 or 2 points per tick to every target (up to 9): the half
+# of :class:`_Path` that depends on the start only (its radial exit, e1, alpha) is computed
+# once per point (:class:`PathStart`), the half that depends on the end only once per episode
+# (:class:`PathEnd`), and :class:`SplitPath` combines them with the same operations in the
+# same order as :class:`_Path`, so lengths and directions are bit-identical to it.
+
+
+class PathStart:
+    """Start-point half of :class:`_Path`: a (3-tuple [m]) and its radial exit from (c, r).
+
+    Build with :func:`path_start` (None when ``a`` is at the centre: its exit then depends on
+    the end point).
+    """
+
+    __slots__ = ("a", "a_s", "alpha", "c", "cos_a", "e1", "r", "rad", "radial_dir", "sin_a")
+
+    def __init__(self, a: Vec3, a_s: Vec3, c: Vec3, r: float) -> None:
+        va = _sub(a_s, c)
+        ra = _norm(va)
+        self.a, self.a_s, self.c, self.r = a, a_s, c, r
+        self.e1 = (va[0] / ra, va[1] / ra, va[2] / ra)
+        self.alpha = alpha = math.acos(min(r / ra, 1.0))
+        self.cos_a, self.sin_a = math.cos(alpha), math.sin(alpha)
+        radial = _sub(a_s, a)
+        self.rad = _norm(radial)
+        self.radial_dir = _scaled_unit(radial) if _norm(radial) > _EPS else None
+
+
+class PathEnd:
+    """End-point half of :class:`_Path`: b (3-tuple [m]) and its radial entry into (c, r).
+
+    Build with :func:`path_end` (None when ``b`` is at the centre).
+    """
+
+    __slots__ = ("b", "b_s", "beta", "rad", "rb", "vb")
+
+    def __init__(self, b: Vec3, b_s: Vec3, c: Vec3, r: float) -> None:
+        self.b, self.b_s = b, b_s
+        self.vb = vb = _sub(b_s, c)
+        self.rb = rb = _norm(vb)
+        self.beta = math.acos(min(r / rb, 1.0))
+        self.rad = _norm(_sub(b, b_s))
+
+
+def _project_out_alone(p: Vec3, c: Vec3, r: float) -> Vec3 | None:
+    """:func:`_project_out` when it does not depend on ``toward``; None when it does."""
+    v = _sub(p, c)
+    if _norm(v) >= r - _EPS:
+        return p
+    if _norm(v) < _EPS:
+        return None
+    u = _scaled_unit(v, r)
+    return (c[0] + u[0], c[1] + u[1], c[2] + u[2])
+
+
+def path_start(a: Vec3, center: Vec3, inflated_radius: float) -> PathStart | None:
+    """The start half of the path from ``a`` (3-tuples [m], unchecked); None at the centre."""
+    a_s = _project_out_alone(a, center, inflated_radius)
+    return None if a_s is None else PathStart(a, a_s, center, inflated_radius)
+
+
+def path_end(b: Vec3, center: Vec3, inflated_radius: float) -> PathEnd | None:
+    """The end half of the path to ``b`` (3-tuples [m], unchecked); None at the centre."""
+    b_s = _project_out_alone(b, center, inflated_radius)
+    return None if b_s is None else PathEnd(b, b_s, center, inflated_radius)
+
+
+class SplitPath:
+    """The path from ``start`` to ``end``: :class:`_Path`'s ``length`` and ``direction``."""
+
+    __slots__ = ("end", "perp", "start", "theta", "wraps")
+
+    def __init__(self, start: PathStart, end: PathEnd) -> None:
+        e1, vb = start.e1, end.vb
+        along = vb[0] * e1[0] + vb[1] * e1[1] + vb[2] * e1[2]
+        self.perp = (vb[0] - along * e1[0], vb[1] - along * e1[1], vb[2] - along * e1[2])
+        self.theta = math.acos(min(max(along / end.rb, -1.0), 1.0))
+        self.start, self.end = start, end
+        self.wraps = self.theta > start.alpha + end.beta + 1e-12
+
+    def _e2(self) -> Vec3:
+        perp = self.perp
+        return _scaled_unit(perp) if _norm(perp) > _EPS * max(self.end.rb, 1.0) else _perpendicular(self.start.e1)
+
+    def _arc_point(self, cp: float, sp: float, e2: Vec3) -> Vec3:
+        c, r, e1 = self.start.c, self.start.r, self.start.e1
+        return (
+            c[0] + r * (cp * e1[0] + sp * e2[0]),
+            c[1] + r * (cp * e1[1] + sp * e2[1]),
+            c[2] + r * (cp * e1[2] + sp * e2[2]),
+        )
+
+    def length(self) -> float:
+        """Total length [m] (:meth:`_Path.length`)."""
+        st, end = self.start, self.end
+        total = st.rad
+        if self.wraps:
+            e2 = self._e2()
+            phi_b = self.theta - end.beta
+            total += _norm(_sub(self._arc_point(st.cos_a, st.sin_a, e2), st.a_s))
+            total += st.r * (phi_b - st.alpha)
+            total += _norm(_sub(end.b_s, self._arc_point(math.cos(phi_b), math.sin(phi_b), e2)))
+        else:
+            total += _norm(_sub(end.b_s, st.a_s))
+        return total + end.rad
+
+    def direction(self) -> Vec3:
+        """Unit direction of the path at the start (:meth:`_Path.direction`)."""
+        st, end = self.start, self.end
+        if st.radial_dir is not None:
+            return st.radial_dir
+        if self.wraps:
+            e2 = self._e2()
+            to_tangent = _sub(self._arc_point(st.cos_a, st.sin_a, e2), st.a_s)
+            if _norm(to_tangent) > _EPS:
+                return _scaled_unit(to_tangent)
+            s, c = -st.sin_a, st.cos_a
+            e1 = st.e1
+            return (s * e1[0] + c * e2[0], s * e1[1] + c * e2[1], s * e1[2] + c * e2[2])
+        d = _sub(end.b_s, st.a)
+        if _norm(d) <= _EPS:
+            d = _sub(end.b, st.a)
+        return _scaled_unit(d) if _norm(d) > _EPS else (0.0, 0.0, 0.0)
+
+
+def split_path(start: PathStart | None, end: PathEnd | None, a: Vec3, b: Vec3, center: Vec3,
+               inflated_radius: float) -> SplitPath | _Path:
+    """The path from ``a`` to ``b`` from its halves (:func:`fast_path` when one is None)."""
+    if start is None or end is None:
+        return _Path(a, b, center, inflated_radius)
+    return SplitPath(start, end)
+
+
 # --------------------------------------------------------------------------- array plan
 
 
