@@ -199,7 +199,8 @@ class GoalEvaluator:
                 )
             q = q / np.linalg.norm(q, axis=1, keepdims=True)
             q = q / np.sqrt(np.sum(q * q, axis=1, keepdims=True))  # again, as rotation_vector_between did per tick
-            self._goal_targets.append([(tuple(tk), tuple(qk), None) for tk, qk in zip(t.tolist(), q.tolist(), strict=True)])
+            self._goal_targets.append(
+                [(tuple(tk), tuple(qk), None) for tk, qk in zip(t.tolist(), q.tolist(), strict=True)])
         self.n_goals = len(goals)
         self.linear = bool(linear)
         self.apply_time = float(action_apply_time)
