@@ -130,17 +130,20 @@ class GoalPredictor:
         return list(self._p)
 
     def _update(self, q_values: Sequence[float], v_values: Sequence[float]) -> None:
+        """``log p -= Q - V``, logsumexp-normalised, then :meth:`_clip` (one pass, inlined)."""
         log_p = [lp - (q - v) for lp, q, v in zip(self._log_p, q_values, v_values, strict=True)]
-        norm = _logsumexp(log_p)
+        m = max(log_p)
+        norm = m + math.log(sum([math.exp(v - m) for v in log_p]))  # _logsumexp(log_p)
         self._set(self._clip([lp - norm for lp in log_p]))
 
     def _clip(self, log_p: list[float]) -> list[float]:
         if self._n == 1:
             return [0.0]
-        i = max(range(self._n), key=log_p.__getitem__)  # first maximum, as numpy.argmax
-        if log_p[i] <= self._log_max:
+        top = max(log_p)
+        if top <= self._log_max:
             return log_p
-        log_share = math.log((math.exp(log_p[i]) - self._max_prob) / (self._n - 1))
+        i = log_p.index(top)  # first maximum, as numpy.argmax
+        log_share = math.log((math.exp(top) - self._max_prob) / (self._n - 1))
         out = [_logaddexp(lp, log_share) for lp in log_p]
         out[i] = self._log_max
         return out

@@ -424,12 +424,19 @@ class HindsightPolicy:
         ev = self._evaluator._evaluate(p, q, u)
         prob = self._predictor.update_lists(ev.q_values, ev.values)
         self._last_raw, self._last = ev, None
-        # sum_g p(g) a_g / sum_g p(g) + user twist (+ obstacle push)
+        # sum_g p(g) a_g / sum_g p(g) + user twist (+ obstacle push); sums from 0.0 in goal
+        # order, as the builtin sum() (whose int 0 start also turns a -0.0 into 0.0)
         total = sum(prob)
-        twist = [
-            sum([pg * a for pg, a in zip(prob, column, strict=True)]) / total + uj
-            for column, uj in zip(zip(*ev.actions, strict=True), u, strict=True)
-        ]
+        t0 = t1 = t2 = t3 = t4 = t5 = 0.0
+        for pg, (a0, a1, a2, a3, a4, a5) in zip(prob, ev.actions, strict=True):
+            t0 += pg * a0
+            t1 += pg * a1
+            t2 += pg * a2
+            t3 += pg * a3
+            t4 += pg * a4
+            t5 += pg * a5
+        twist = [t0 / total + u[0], t1 / total + u[1], t2 / total + u[2],
+                 t3 / total + u[3], t4 / total + u[4], t5 / total + u[5]]
         push = self._evaluator._push(p)
         if push is not None:
             twist[0] += push[0]

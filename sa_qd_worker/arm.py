@@ -315,7 +315,7 @@ class JacoArm:
         self._contact_distance = 0.0
 
         self._q_start = self._solve_start_pose()
-        self._set_joint_state(self._q_start, np.zeros(6))
+        self._set_joint_state(self._q_start.tolist(), self._zeros6)
         if self._mode == "dynamic":
             self._set_motors(np.zeros(6))
         self._saved_state = pybullet.saveState(physicsClientId=cid)
@@ -336,19 +336,19 @@ class JacoArm:
         q = np.array(START_SEED, dtype=np.float64)
         err = math.inf
         for _ in range(500):
-            self._set_joint_state(q, np.zeros(6))
+            self._set_joint_state(q.tolist(), self._zeros6)
             pos, quat = self._ee_link_pose()
             e = np.concatenate([target_p - pos, _quat_error(target_q, quat)])
             err = float(np.linalg.norm(e))
             if err < 1e-12:
                 break
-            jac = self._jacobian(q)
+            jac = self._jacobian(q.tolist())
             dq = jac.T @ np.linalg.solve(jac @ jac.T + 1e-8 * np.eye(6), e)
             q = q + dq * min(1.0, 0.2 / float(np.max(np.abs(dq))))
         q = np.where(self._limited & (q < self._lower), q + 2 * np.pi, q)
         q = np.where(self._limited & (q > self._upper), q - 2 * np.pi, q)
         q = np.where(self._limited, q, np.remainder(q + np.pi, 2 * np.pi) - np.pi)
-        self._set_joint_state(q, np.zeros(6))
+        self._set_joint_state(q.tolist(), self._zeros6)
         pos, quat = self._ee_link_pose()
         perr = float(np.linalg.norm(pos - target_p))
         aerr = float(np.linalg.norm(_quat_error(target_q, quat)))
@@ -362,12 +362,13 @@ class JacoArm:
     # ------------------------------------------------------------------ low level
     # Per-tick state is kept in Python floats (lists/tuples): on 3- and 6-vectors that is
     # several times faster than numpy, and step() runs ~10^3 times per episode.
-    def _set_joint_state(self, q: Any, qd: Any) -> None:
+    def _set_joint_state(self, q: list[float], qd: list[float]) -> None:
+        """Set the joint angles (6,) [rad] and speeds (6,) [rad/s], lists of Python floats."""
         pybullet.resetJointStatesMultiDof(
             self._robot,
             self._joints,
-            [[float(v)] for v in q],
-            [[float(v)] for v in qd],
+            [[v] for v in q],
+            [[v] for v in qd],
             physicsClientId=self._cid,
         )
 
@@ -392,13 +393,14 @@ class JacoArm:
         )
         return np.array(state[0], dtype=np.float64), tuple(state[1])
 
-    def _jacobian(self, q: Any) -> np.ndarray:
-        """(6, 6) geometric Jacobian [linear; angular] of the grasp point at ``q``, base frame."""
+    def _jacobian(self, q: list[float]) -> np.ndarray:
+        """(6, 6) geometric Jacobian [linear; angular] of the grasp point at ``q`` (6 Python
+        floats [rad]), base frame."""
         lin, ang = pybullet.calculateJacobian(
             self._robot,
             self._ee_link,
             (0.0, 0.0, 0.0),
-            [float(v) for v in q],
+            q,
             self._zeros6,
             self._zeros6,
             physicsClientId=self._cid,
@@ -602,7 +604,7 @@ class JacoArm:
         a = jac @ jac.T
         a += self._damping
         qdot = (jac.T @ _solve(a, xdot)).tolist()
-        ratio = max(abs(a) * b for a, b in zip(qdot, self._inv_vlim, strict=True))
+        ratio = max([abs(a) * b for a, b in zip(qdot, self._inv_vlim)])
         if ratio > VELOCITY_LIMIT_FRACTION:
             k = VELOCITY_LIMIT_FRACTION / ratio
             qdot = [a * k for a in qdot]
