@@ -604,7 +604,7 @@ class JacoArm:
         a = jac @ jac.T
         a += self._damping
         qdot = (jac.T @ _solve(a, xdot)).tolist()
-        ratio = max([abs(a) * b for a, b in zip(qdot, self._inv_vlim)])
+        ratio = max([abs(a) * b for a, b in zip(qdot, self._inv_vlim, strict=True)])
         if ratio > VELOCITY_LIMIT_FRACTION:
             k = VELOCITY_LIMIT_FRACTION / ratio
             qdot = [a * k for a in qdot]
