@@ -49,6 +49,7 @@ __all__ = [
     "points_along_path",
     "shortest_path",
     "shortest_path_length",
+    "shortest_path_lengths",
 ]
 
 #: Safety margin added to the sphere radius [m]. The simulated human flies straight
@@ -440,6 +441,33 @@ def shortest_path_length(
         ValueError: bad shapes, non-finite values, radius <= 0 or margin < 0.
     """
     return _checked_path(a, b, center, radius, margin).length()
+
+
+def shortest_path_lengths(
+    points: np.ndarray,
+    b: np.ndarray,
+    center: np.ndarray,
+    radius: float,
+    *,
+    margin: float = DEFAULT_MARGIN,
+) -> np.ndarray:
+    """:func:`shortest_path_length` from each of many start points to one end (same values).
+
+    Args:
+        points (np.ndarray): (n,3) start points [m], n >= 1.
+        b, center, radius, margin: as in :func:`shortest_path_length`.
+    Returns:
+        (n,) path lengths [m].
+    Raises:
+        ValueError: as :func:`shortest_path_length`, or ``points`` not a finite (n,3) array.
+    """
+    pts = np.asarray(points, dtype=np.float64)
+    if pts.ndim != 2 or pts.shape[1] != 3 or pts.shape[0] < 1 or not np.all(np.isfinite(pts)):
+        raise ValueError(f"points: expected a finite (n,3) array with n >= 1, got shape {pts.shape}")
+    first = _checked_path(pts[0], b, center, radius, margin)  # validates b, center, radius, margin
+    bt, c, r = first.b, first.c, first.r
+    end = path_end(bt, c, r)
+    return np.array([split_path(path_start(a, c, r), end, a, bt, c, r).length() for a in map(tuple, pts.tolist())])
 
 
 def shortest_path(

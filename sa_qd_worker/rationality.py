@@ -144,12 +144,7 @@ def beta_log_posterior(
         if obstacle_center is None:
             dist = np.linalg.norm(cand - g, axis=1)
         else:
-            dist = np.array(
-                [
-                    obstacle_path.shortest_path_length(p, g, obstacle_center, obstacle_radius)
-                    for p in cand
-                ]
-            )
+            dist = obstacle_path.shortest_path_lengths(cand, g, obstacle_center, obstacle_radius)
         q = (-np.linalg.norm(u) - dist) / length_unit  # (K,), q[0] = the actual action
         logits = b[:, None] * q[None, :]
         log_post += logits[:, 0] - logsumexp(logits, axis=1)

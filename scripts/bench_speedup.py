@@ -7,7 +7,8 @@ older commit), one this checkout's, run the same fixed scenarios
 base, new, ...; one worker busy at a time), so slow phases of a shared machine hit both
 alike. Per configuration it prints, for each version, the median over blocks of the time
 per control tick [us] and the evaluations per second (reset, loop and measures included),
-and the ratio base / new of the time per tick. Each worker also checks that every block
+and the ratio base / new of the time per tick (wall time, or with ``--clock cpu`` the workers' CPU time,
+less sensitive to other load on the machine). Each worker also checks that every block
 gives the same assessments, and the two versions' sums of assessments are compared.
 
 Usage: PYTHONPATH=. python scripts/bench_speedup.py /path/to/base-checkout
@@ -57,11 +58,10 @@ def worker() -> int:
         scs = _scenarios(req["kind"], req["n"], req["seed"])
         for sc in scs[:2]:  # warm-up
             run_episode(sc, req["policy"], sim=req["sim"], rate_hz=req["rate"])
-        pc = time.perf_counter
-        t0 = pc()
+        t0, c0 = time.perf_counter(), time.process_time()
         results = [run_episode(sc, req["policy"], sim=req["sim"], rate_hz=req["rate"]) for sc in scs]
-        seconds = pc() - t0
-        print(json.dumps({"seconds": seconds, "ticks": sum(r.ticks for r in results),
+        seconds, cpu = time.perf_counter() - t0, time.process_time() - c0
+        print(json.dumps({"seconds": seconds, "cpu": cpu, "ticks": sum(r.ticks for r in results),
                           "assessments": [r.assessment for r in results]}), flush=True)
     return 0
 
@@ -104,6 +104,8 @@ def main() -> int:
     p.add_argument("--sim", default="kinematic")
     p.add_argument("--rate", type=float, default=40.0)
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--clock", choices=("seconds", "cpu"), default="seconds",
+                   help="wall time (default) or the worker's CPU time (less sensitive to a loaded machine)")
     p.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
     args = p.parse_args()
     if args.worker:
@@ -113,7 +115,8 @@ def main() -> int:
     workers = {"base": _Worker(os.path.abspath(args.base)), "new": _Worker(os.path.abspath(args.new))}
     for name, w in workers.items():
         print(f"{name}: {w.path}")
-    print(f"{args.sim}, {args.rate:g} Hz, {args.n} scenarios x {args.blocks} blocks per version, interleaved")
+    print(f"{args.sim}, {args.rate:g} Hz, {args.n} scenarios x {args.blocks} blocks per version, interleaved; "
+          f"{'wall' if args.clock == 'seconds' else 'CPU'} time, median over blocks")
     print(f"{'policy':>18} {'kind':>8} | {'base us/tick':>12} {'eval/s':>7} | {'new us/tick':>11} {'eval/s':>7} "
           f"| {'speed-up':>8} | same results")
     try:
@@ -125,8 +128,8 @@ def main() -> int:
                 for b in range(args.blocks):
                     for name in (("base", "new") if b % 2 == 0 else ("new", "base")):
                         runs[name].append(workers[name].run(req))
-                us = {k: statistics.median(r["seconds"] / r["ticks"] * 1e6 for r in v) for k, v in runs.items()}
-                eps = {k: statistics.median(args.n / r["seconds"] for r in v) for k, v in runs.items()}
+                us = {k: statistics.median(r[args.clock] / r["ticks"] * 1e6 for r in v) for k, v in runs.items()}
+                eps = {k: statistics.median(args.n / r[args.clock] for r in v) for k, v in runs.items()}
                 same = all(r["assessments"] == runs["base"][0]["assessments"] for v in runs.values() for r in v)
                 print(f"{policy:>18} {kind:>8} | {us['base']:12.1f} {eps['base']:7.1f} | {us['new']:11.1f} "
                       f"{eps['new']:7.1f} | {us['base'] / us['new']:7.2f}x | {same}", flush=True)
