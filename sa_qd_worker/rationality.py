@@ -44,7 +44,6 @@ the actual action instead of the anchored ring gives the same picture (37 cells)
 from __future__ import annotations
 
 import numpy as np
-from scipy.special import logsumexp
 
 from sa_qd_assist import obstacle_path
 from sa_qd_assist.scene import Scene
@@ -70,6 +69,38 @@ N_DIRECTIONS: int = 72
 LENGTH_UNIT: float = 1.0
 #: Log-probability tolerance under which two grid values count as tied.
 _TIE_TOL: float = 1e-12
+
+
+def _logsumexp(a: np.ndarray, axis: int) -> np.ndarray:
+    """``scipy.special.logsumexp(a, axis=axis)`` for a finite float64 array, same bits.
+
+    The algorithm of scipy 1.17 (pinned in requirements.lock) with the same numpy operations
+    in the same order, without its array-API dispatch (~0.1 ms a call): the maxima along
+    ``axis`` are taken out of the sum (``log1p(sum exp(a - max) / m) + log(m) + max``, ``m``
+    their count) and a non-finite result falls back to ``log(sum(exp(a)))``.
+    tests/unit/test_rationality.py checks it against scipy.
+
+    Args:
+        a: float64 array, finite values. axis: the axis summed over.
+    Returns:
+        ``a`` without ``axis``.
+    """
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        a_max = np.max(a, axis=axis, keepdims=True)
+        is_max = a == a_max
+        m = np.count_nonzero(is_max, axis=axis, keepdims=True).astype(a.dtype)  # scipy: a float sum of 0/1
+        e = np.exp(a - a_max)
+        np.putmask(e, is_max, 0.0)  # scipy sets the maxima to -inf before exp: exp(-inf - max) = 0.0
+        s = np.sum(e, axis=axis, keepdims=True, dtype=a.dtype)
+        s = np.where(s == 0, s, s / m)
+        sgn = np.sign(s + 1) * np.sign(m)
+        s = np.where(s < -1, -s - 2, s)
+        out = np.log1p(s) + np.log(np.abs(m)) + a_max
+        out[sgn < 0] = np.nan
+        finite = np.isfinite(out)
+        if not np.all(finite):  # scipy's fallback (never taken for finite ``a``)
+            out = np.where(finite, out, np.log(np.sum(np.exp(a), axis=axis, keepdims=True)))
+    return np.squeeze(out, axis=axis)
 
 
 def candidate_actions(u: np.ndarray, n_directions: int = N_DIRECTIONS) -> np.ndarray:
@@ -147,8 +178,8 @@ def beta_log_posterior(
             dist = obstacle_path.shortest_path_lengths(cand, g, obstacle_center, obstacle_radius)
         q = (-np.linalg.norm(u) - dist) / length_unit  # (K,), q[0] = the actual action
         logits = b[:, None] * q[None, :]
-        log_post += logits[:, 0] - logsumexp(logits, axis=1)
-    return log_post - logsumexp(log_post)
+        log_post += logits[:, 0] - _logsumexp(logits, axis=1)
+    return log_post - _logsumexp(log_post, axis=0)
 
 
 def map_beta(log_posterior: np.ndarray, betas: np.ndarray = BETA_GRID) -> float:

@@ -240,3 +240,28 @@ def test_bad_input(args, kwargs, message):
 def test_bad_n_points():
     with pytest.raises(ValueError, match=r"n_points: expected an integer >= 2, got 1"):
         shortest_path(np.ones(3), -np.ones(3), C0, 0.1, n_points=1)
+
+
+def test_split_path_bit_identical_to_whole_path():
+    # the per-tick split (start half, end half) must give _Path's lengths and directions exactly,
+    # for points outside, on and inside the inflated sphere (the centre falls back to _Path)
+    from sa_qd_assist import obstacle_path as op
+
+    rng = np.random.default_rng(11)
+    c, r = (0.7, 0.05, 0.1), 0.06
+
+    def point() -> tuple[float, float, float]:
+        s = r * rng.choice([rng.uniform(0, 1), 1.0, 1.0 + 1e-12, rng.uniform(1, 4), 0.0])
+        th = rng.uniform(0, 2 * math.pi)
+        return (c[0] + s * math.cos(th), c[1] + s * math.sin(th), c[2] + rng.choice([0.0, rng.uniform(-s, s)]))
+
+    for _ in range(3000):
+        a, b = point(), point()
+        ref = op._Path(a, b, c, r)
+        got = op.split_path(op.path_start(a, c, r), op.path_end(b, c, r), a, b, c, r)
+        assert got.length().hex() == ref.length().hex()
+        assert [v.hex() for v in got.direction()] == [v.hex() for v in ref.direction()]
+    pts = np.array([point() for _ in range(50)])
+    b = np.array(point())
+    lengths = op.shortest_path_lengths(pts, b, np.array(c), 0.04, margin=0.02)
+    assert lengths.tolist() == [shortest_path_length(p, b, np.array(c), 0.04, margin=0.02) for p in pts]

@@ -6,6 +6,7 @@ import itertools
 
 import numpy as np
 import pytest
+from scipy.special import logsumexp
 from scipy.stats import spearmanr
 
 from sa_qd_worker.human_model import SimulatedHuman
@@ -13,6 +14,7 @@ from sa_qd_worker.measures import human_variation
 from sa_qd_worker.rationality import (
     BETA_GRID,
     N_DIRECTIONS,
+    _logsumexp,
     beta_log_posterior,
     candidate_actions,
     map_beta,
@@ -119,6 +121,19 @@ def test_goal_directed_action_more_likely_when_rational():
     assert np.all(np.diff(lp) > 0)
     # an action straight away from the goal: most likely at beta = 0
     assert map_beta(beta_log_posterior(w, np.array([-0.3, 0.0, 0.0]))) == 0.0
+
+
+def test_logsumexp_bit_identical_to_scipy():
+    # the lean copy of scipy's algorithm must give the same bits, maxima ties included
+    rng = np.random.default_rng(7)
+    for i in range(300):
+        q = -rng.uniform(0.0, 0.5, int(rng.integers(1, 80))) * 10.0 ** rng.uniform(-3, 1)
+        if i % 3 == 0:
+            q[rng.integers(q.size)] = q.max()
+        logits = BETA_GRID[:, None] * q[None, :]  # row 0: all equal
+        assert _logsumexp(logits, axis=1).tobytes() == logsumexp(logits, axis=1).tobytes()
+        lp = rng.normal(size=101) * 10.0 ** rng.uniform(-2, 3)
+        assert np.asarray(_logsumexp(lp, axis=0)).tobytes() == np.asarray(logsumexp(lp)).tobytes()
 
 
 def test_map_ties_go_to_smallest_beta():
