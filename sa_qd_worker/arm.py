@@ -278,6 +278,8 @@ class JacoArm:
         self._inv_vlim = (1.0 / self._vlim).tolist()
         self._damping = (DLS_DAMPING * DLS_DAMPING) * np.eye(6)
         self._zeros6 = [0.0] * 6
+        self._last_dt: Any = None  # the control period last checked by step() [s], and its substeps
+        self._n_sub = 0
         # Default PyBullet velocity motors off in both modes; dynamic mode sets its own.
         pybullet.setJointMotorControlArray(
             self._robot,
@@ -405,7 +407,7 @@ class JacoArm:
             self._zeros6,
             physicsClientId=self._cid,
         )
-        return np.array(lin + ang, dtype=np.float64)
+        return np.array([*lin[0], *lin[1], *lin[2], *ang[0], *ang[1], *ang[2]]).reshape(6, 6)
 
     def _update_pose(self) -> None:
         state = pybullet.getLinkState(
@@ -541,24 +543,21 @@ class JacoArm:
         tl = tw.tolist()
         if tw.shape != (6,) or not all(map(math.isfinite, tl)):
             raise ValueError(f"twist: expected a finite (6,) array, got {twist!r}")
-        if not (isinstance(dt, (int, float, np.floating)) and math.isfinite(dt) and dt > 0.0):
-            raise ValueError(f"dt: expected a finite period > 0 [s], got {dt!r}")
-        n_sub = round(dt * self._physics_hz)
-        if n_sub < 1:
-            raise ValueError(
-                f"dt: expected >= 0.5 / physics_hz = {0.5 / self._physics_hz:g} s, got {dt!r}"
-            )
+        if dt != self._last_dt:  # the same period at every tick: checked once
+            self._last_dt, self._n_sub = self._check_period(dt)
+        n_sub = self._n_sub
         dt = float(dt)
         vx, vy, vz, wx, wy, wz = tl
 
         qdot = self._control(vx, vy, vz, wx, wy, wz)
         if self._mode == "kinematic":
-            q = [a + b * dt for a, b in zip(self._q, qdot, strict=True)]
+            q = [a + b * dt for a, b in zip(self._q, qdot, strict=False)]  # both (6,)
+            lower, upper = self._lower_l, self._upper_l
             for i in self._limited_idx:  # revolute joints stop at their limits
-                if q[i] < self._lower_l[i]:
-                    q[i], qdot[i] = self._lower_l[i], 0.0
-                elif q[i] > self._upper_l[i]:
-                    q[i], qdot[i] = self._upper_l[i], 0.0
+                if q[i] < lower[i]:
+                    q[i], qdot[i] = lower[i], 0.0
+                elif q[i] > upper[i]:
+                    q[i], qdot[i] = upper[i], 0.0
             self._q, self._qd = q, qdot
             self._set_joint_state(q, qdot)
         else:
@@ -577,6 +576,17 @@ class JacoArm:
             self._q_ref = _quat_normalized(
                 _quat_mul(_quat_exp(wx * dt, wy * dt, wz * dt), self._q_ref)
             )
+
+    def _check_period(self, dt: Any) -> tuple[float, int]:
+        """``(dt, n_sub)`` for a valid control period ``dt`` [s]; raises ValueError otherwise."""
+        if not (isinstance(dt, (int, float, np.floating)) and math.isfinite(dt) and dt > 0.0):
+            raise ValueError(f"dt: expected a finite period > 0 [s], got {dt!r}")
+        n_sub = round(dt * self._physics_hz)
+        if n_sub < 1:
+            raise ValueError(
+                f"dt: expected >= 0.5 / physics_hz = {0.5 / self._physics_hz:g} s, got {dt!r}"
+            )
+        return dt, n_sub
 
     def _control(
         self, vx: float, vy: float, vz: float, wx: float, wy: float, wz: float
@@ -604,7 +614,7 @@ class JacoArm:
         a = jac @ jac.T
         a += self._damping
         qdot = (jac.T @ _solve(a, xdot)).tolist()
-        ratio = max([abs(a) * b for a, b in zip(qdot, self._inv_vlim, strict=True)])
+        ratio = max([abs(a) * b for a, b in zip(qdot, self._inv_vlim, strict=False)])  # both (6,)
         if ratio > VELOCITY_LIMIT_FRACTION:
             k = VELOCITY_LIMIT_FRACTION / ratio
             qdot = [a * k for a in qdot]
