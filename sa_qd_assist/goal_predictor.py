@@ -123,9 +123,10 @@ class GoalPredictor:
         Raises:
             ValueError: non-finite values.
         """
-        for name, a in (("q_values", q_values), ("v_values", v_values)):
-            if not all(map(math.isfinite, a)):
-                raise ValueError(f"{name}: expected finite values, got {np.asarray(a)}")
+        if not all(map(math.isfinite, q_values)):
+            raise ValueError(f"q_values: expected finite values, got {np.asarray(q_values)}")
+        if not all(map(math.isfinite, v_values)):
+            raise ValueError(f"v_values: expected finite values, got {np.asarray(v_values)}")
         self._update(q_values, v_values)
         return list(self._p)
 
@@ -134,7 +135,9 @@ class GoalPredictor:
         log_p = [lp - (q - v) for lp, q, v in zip(self._log_p, q_values, v_values, strict=True)]
         m = max(log_p)
         norm = m + math.log(sum([math.exp(v - m) for v in log_p]))  # _logsumexp(log_p)
-        self._set(self._clip([lp - norm for lp in log_p]))
+        log_p = self._clip([lp - norm for lp in log_p])
+        self._log_p = log_p  # as _set(log_p)
+        self._p = [math.exp(v) for v in log_p]
 
     def _clip(self, log_p: list[float]) -> list[float]:
         if self._n == 1:

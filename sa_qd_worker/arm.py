@@ -559,7 +559,9 @@ class JacoArm:
                 elif q[i] > upper[i]:
                     q[i], qdot[i] = upper[i], 0.0
             self._q, self._qd = q, qdot
-            self._set_joint_state(q, qdot)
+            pybullet.resetJointStatesMultiDof(  # as _set_joint_state(q, qdot)
+                self._robot, self._joints, [[v] for v in q], [[v] for v in qdot], physicsClientId=self._cid
+            )
         else:
             self._set_motors(qdot)
             for _ in range(n_sub):
@@ -567,7 +569,10 @@ class JacoArm:
             states = pybullet.getJointStates(self._robot, self._joints, physicsClientId=self._cid)
             self._q = [st[0] for st in states]
             self._qd = [st[1] for st in states]
-        self._update_pose()
+        state = pybullet.getLinkState(  # as _update_pose()
+            self._robot, self._ee_link, computeForwardKinematics=1, physicsClientId=self._cid
+        )
+        self._pos, self._quat = state[0], state[1]
 
         # Integrate the reference over the period.
         rx, ry, rz = self._p_ref

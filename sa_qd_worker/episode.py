@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -58,9 +58,8 @@ SIM_MODES: tuple[str, ...] = ("kinematic", "dynamic")
 COLLISION_EE_ONLY: bool = True
 
 
-@dataclass(frozen=True)
-class Observation:
-    """What the arm publishes at one control tick.
+class Observation(NamedTuple):
+    """What the arm publishes at one control tick (a named tuple: built once per tick).
 
     Attributes:
         tick: control tick index, from 0. t: sim time [s] = tick * dt.

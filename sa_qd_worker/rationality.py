@@ -43,6 +43,8 @@ the actual action instead of the anchored ring gives the same picture (37 cells)
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from sa_qd_assist import obstacle_path
@@ -103,6 +105,16 @@ def _logsumexp(a: np.ndarray, axis: int) -> np.ndarray:
     return np.squeeze(out, axis=axis)
 
 
+@functools.lru_cache(maxsize=8)
+def _ring(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """(cos, sin) (n,) of the angles ``2 pi k / n``, k = 0..n-1 (read-only, computed once per n)."""
+    ang = 2.0 * np.pi * np.arange(n) / n
+    c, s = np.cos(ang), np.sin(ang)
+    c.setflags(write=False)
+    s.setflags(write=False)
+    return c, s
+
+
 def candidate_actions(u: np.ndarray, n_directions: int = N_DIRECTIONS) -> np.ndarray:
     """``u`` rotated about the vertical axis by ``2 pi k / n``, ``k = 0..n-1``.
 
@@ -119,9 +131,8 @@ def candidate_actions(u: np.ndarray, n_directions: int = N_DIRECTIONS) -> np.nda
         raise ValueError(f"u: expected shape (3,), got {u.shape}")
     if isinstance(n_directions, bool) or int(n_directions) != n_directions or n_directions < 2:
         raise ValueError(f"n_directions: expected an integer >= 2, got {n_directions!r}")
-    ang = 2.0 * np.pi * np.arange(int(n_directions)) / int(n_directions)
-    c, s = np.cos(ang), np.sin(ang)
-    out = np.empty((len(ang), 3))
+    c, s = _ring(int(n_directions))
+    out = np.empty((len(c), 3))
     out[:, 0] = c * u[0] - s * u[1]
     out[:, 1] = s * u[0] + c * u[1]
     out[:, 2] = u[2]
