@@ -266,9 +266,13 @@ def path_end(b: Vec3, center: Vec3, inflated_radius: float) -> PathEnd | None:
 
 
 class SplitPath:
-    """The path from ``start`` to ``end``: :class:`_Path`'s ``length`` and ``direction``."""
+    """The path from ``start`` to ``end``: :class:`_Path`'s ``length`` and ``direction``.
 
-    __slots__ = ("end", "perp", "start", "theta", "wraps")
+    The vector helpers (``_sub``, ``_norm``, ``_scaled_unit``) are written out: the same
+    operations in the same order, without their call overhead (this runs ~10 times a tick).
+    """
+
+    __slots__ = ("_e2", "end", "perp", "start", "theta", "wraps")
 
     def __init__(self, start: PathStart, end: PathEnd) -> None:
         e1, vb = start.e1, end.vb
@@ -277,31 +281,46 @@ class SplitPath:
         self.theta = math.acos(min(max(along / end.rb, -1.0), 1.0))
         self.start, self.end = start, end
         self.wraps = self.theta > start.alpha + end.beta + 1e-12
+        self._e2: Vec3 | None = None
 
-    def _e2(self) -> Vec3:
-        perp = self.perp
-        return _scaled_unit(perp) if _norm(perp) > _EPS * max(self.end.rb, 1.0) else _perpendicular(self.start.e1)
+    def e2(self) -> Vec3:
+        """In-plane unit vector perpendicular to e1, towards the end (:class:`_Path` ``e2``)."""
+        if self._e2 is None:
+            px, py, pz = self.perp
+            n = math.sqrt(px * px + py * py + pz * pz)
+            self._e2 = (px / n, py / n, pz / n) if n > _EPS * max(self.end.rb, 1.0) else \
+                _perpendicular(self.start.e1)
+        return self._e2
 
-    def _arc_point(self, cp: float, sp: float, e2: Vec3) -> Vec3:
-        c, r, e1 = self.start.c, self.start.r, self.start.e1
-        return (
-            c[0] + r * (cp * e1[0] + sp * e2[0]),
-            c[1] + r * (cp * e1[1] + sp * e2[1]),
-            c[2] + r * (cp * e1[2] + sp * e2[2]),
-        )
+    def _tangent_a(self, e2: Vec3) -> Vec3:
+        """The tangent point from the start, ``arc_point(phi_a)``."""
+        st = self.start
+        c, r, (e1x, e1y, e1z), cp, sp = st.c, st.r, st.e1, st.cos_a, st.sin_a
+        return (c[0] + r * (cp * e1x + sp * e2[0]), c[1] + r * (cp * e1y + sp * e2[1]),
+                c[2] + r * (cp * e1z + sp * e2[2]))
 
     def length(self) -> float:
         """Total length [m] (:meth:`_Path.length`)."""
         st, end = self.start, self.end
+        ax, ay, az = st.a_s
+        bx, by, bz = end.b_s
         total = st.rad
         if self.wraps:
-            e2 = self._e2()
+            e2 = self.e2()
+            tx, ty, tz = self._tangent_a(e2)
+            dx, dy, dz = tx - ax, ty - ay, tz - az
+            total += math.sqrt(dx * dx + dy * dy + dz * dz)
             phi_b = self.theta - end.beta
-            total += _norm(_sub(self._arc_point(st.cos_a, st.sin_a, e2), st.a_s))
             total += st.r * (phi_b - st.alpha)
-            total += _norm(_sub(end.b_s, self._arc_point(math.cos(phi_b), math.sin(phi_b), e2)))
+            c, r, (e1x, e1y, e1z) = st.c, st.r, st.e1
+            cp, sp = math.cos(phi_b), math.sin(phi_b)
+            dx = bx - (c[0] + r * (cp * e1x + sp * e2[0]))
+            dy = by - (c[1] + r * (cp * e1y + sp * e2[1]))
+            dz = bz - (c[2] + r * (cp * e1z + sp * e2[2]))
+            total += math.sqrt(dx * dx + dy * dy + dz * dz)
         else:
-            total += _norm(_sub(end.b_s, st.a_s))
+            dx, dy, dz = bx - ax, by - ay, bz - az
+            total += math.sqrt(dx * dx + dy * dy + dz * dz)
         return total + end.rad
 
     def direction(self) -> Vec3:
@@ -310,8 +329,8 @@ class SplitPath:
         if st.radial_dir is not None:
             return st.radial_dir
         if self.wraps:
-            e2 = self._e2()
-            to_tangent = _sub(self._arc_point(st.cos_a, st.sin_a, e2), st.a_s)
+            e2 = self.e2()
+            to_tangent = _sub(self._tangent_a(e2), st.a_s)
             if _norm(to_tangent) > _EPS:
                 return _scaled_unit(to_tangent)
             s, c = -st.sin_a, st.cos_a
