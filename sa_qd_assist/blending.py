@@ -26,8 +26,11 @@ from sa_qd_assist.hindsight import (
     OBSTACLE_MARGIN,
     OBSTACLE_PUSH_SPEED,
     GoalEvaluator,
+    Quat,
     RawEvaluation,
     TickEvaluation,
+    Twist,
+    Vec3,
     act_inputs,
     check_policy_params,
 )
@@ -155,7 +158,17 @@ class BlendingPolicy:
         """
         if self._evaluator is None or self._predictor is None:
             raise RuntimeError("act() called before reset(scene)")
-        p, q, u = act_inputs(ee_pos, ee_quat, user_twist, dt)
+        return np.array(self.act_floats(*act_inputs(ee_pos, ee_quat, user_twist, dt)), dtype=np.float64)
+
+    def act_floats(self, p: Vec3, q: Quat, u: Twist) -> list[float]:
+        """:meth:`act` on validated Python floats (see :func:`~sa_qd_assist.hindsight.act_inputs`):
+        ``p`` (3,) [m], ``q`` (4,) unit xyzw, ``u`` (6,) [m/s, rad/s] -> twist (6,) list.
+
+        Raises:
+            RuntimeError: called before ``reset``.
+        """
+        if self._evaluator is None or self._predictor is None:
+            raise RuntimeError("act() called before reset(scene)")
         ev = self._evaluator._evaluate(p, q, u)
         prob = self._predictor.update_lists(ev.q_values, ev.values)
         self._last_raw, self._last = ev, None
@@ -166,7 +179,7 @@ class BlendingPolicy:
             robot[1] += push[1]
             robot[2] += push[2]
         alpha = self._alpha = blend_alpha(_confidence(prob), self.mode)
-        return np.array([alpha * r + (1.0 - alpha) * uj for r, uj in zip(robot, u, strict=True)], dtype=np.float64)
+        return [alpha * r + (1.0 - alpha) * uj for r, uj in zip(robot, u, strict=True)]
 
     @property
     def belief(self) -> np.ndarray:

@@ -92,14 +92,19 @@ def act_inputs(ee_pos, ee_quat, user_twist, dt) -> tuple[Vec3, Quat, Twist]:
         ValueError: bad shape, non-finite values, a zero quaternion or dt <= 0.
     """
     p = _as_floats("ee_pos", ee_pos, 3)
-    q = _as_floats("ee_quat", ee_quat, 4)
-    n = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
-    if n == 0.0:
-        raise ValueError("ee_quat: expected a non-zero quaternion, got norm 0")
+    q = unit_quat(_as_floats("ee_quat", ee_quat, 4))
     u = _as_floats("user_twist", user_twist, 6)
     if not (math.isfinite(dt) and dt > 0):
         raise ValueError(f"dt: expected a finite value > 0 [s], got {dt!r}")
-    return p, (q[0] / n, q[1] / n, q[2] / n, q[3] / n), u
+    return p, q, u
+
+
+def unit_quat(q: tuple[float, ...]) -> Quat:
+    """A finite xyzw 4-tuple of floats normalised (as ``act`` does); ValueError if it is zero."""
+    n = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
+    if n == 0.0:
+        raise ValueError("ee_quat: expected a non-zero quaternion, got norm 0")
+    return (q[0] / n, q[1] / n, q[2] / n, q[3] / n)
 
 
 def check_act_inputs(ee_pos, ee_quat, user_twist, dt) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -420,7 +425,17 @@ class HindsightPolicy:
         """
         if self._evaluator is None or self._predictor is None:
             raise RuntimeError("act() called before reset(scene)")
-        p, q, u = act_inputs(ee_pos, ee_quat, user_twist, dt)
+        return np.array(self.act_floats(*act_inputs(ee_pos, ee_quat, user_twist, dt)), dtype=np.float64)
+
+    def act_floats(self, p: Vec3, q: Quat, u: Twist) -> list[float]:
+        """:meth:`act` on validated Python floats (see :func:`act_inputs`): ``p`` (3,) [m],
+        ``q`` (4,) unit xyzw (:func:`unit_quat`), ``u`` (6,) [m/s, rad/s] -> twist (6,) list.
+
+        Raises:
+            RuntimeError: called before ``reset``.
+        """
+        if self._evaluator is None or self._predictor is None:
+            raise RuntimeError("act() called before reset(scene)")
         ev = self._evaluator._evaluate(p, q, u)
         prob = self._predictor.update_lists(ev.q_values, ev.values)
         self._last_raw, self._last = ev, None
@@ -442,7 +457,7 @@ class HindsightPolicy:
             twist[0] += push[0]
             twist[1] += push[1]
             twist[2] += push[2]
-        return np.array(twist, dtype=np.float64)
+        return twist
 
     @property
     def belief(self) -> np.ndarray:

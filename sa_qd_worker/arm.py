@@ -538,16 +538,25 @@ class JacoArm:
             ValueError: ``twist`` not a finite (6,) array or bad ``dt``.
             RuntimeError: after close().
         """
-        self._check_open()
         tw = np.asarray(twist, dtype=np.float64)
         tl = tw.tolist()
         if tw.shape != (6,) or not all(map(math.isfinite, tl)):
+            self._check_open()
             raise ValueError(f"twist: expected a finite (6,) array, got {twist!r}")
+        self.step_floats(tl, dt)
+
+    def step_floats(self, twist: list[float], dt: float) -> None:
+        """:meth:`step` for a twist given as 6 finite Python floats (not checked).
+
+        Raises:
+            ValueError: bad ``dt``. RuntimeError: after close().
+        """
+        self._check_open()
         if dt != self._last_dt:  # the same period at every tick: checked once
             self._last_dt, self._n_sub = self._check_period(dt)
         n_sub = self._n_sub
         dt = float(dt)
-        vx, vy, vz, wx, wy, wz = tl
+        vx, vy, vz, wx, wy, wz = twist
 
         qdot = self._control(vx, vy, vz, wx, wy, wz)
         if self._mode == "kinematic":

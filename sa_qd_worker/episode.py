@@ -220,6 +220,31 @@ class Episode:
             self._trace["robot_twist"].append(twist.tolist())
             self._trace["belief"].append(None if belief is None else self._belief.tolist())
         self.arm.step(twist, self.dt)
+        return self._ticked()
+
+    def advance_floats(self, robot_twist: list[float]) -> bool:
+        """:meth:`advance` for a twist of 6 Python floats, recording nothing (the in-process
+        loop records the last belief and commands once, :meth:`record_last`); no trace.
+
+        Raises:
+            RuntimeError: called after the episode ended.
+            ValueError: ``robot_twist`` not finite.
+        """
+        if self.done:
+            raise RuntimeError("advance() called after the episode ended")
+        if not all(map(math.isfinite, robot_twist)):
+            raise ValueError(f"robot_twist: expected a finite (6,) array, got {np.array(robot_twist)!r}")
+        self.arm.step_floats(robot_twist, self.dt)
+        return self._ticked()
+
+    def record_last(self, robot_twist: Any, belief: Any, user_twist: Any) -> None:
+        """Keep what :meth:`advance` keeps of its last call: (6,), (n_goals,), (6,) values."""
+        self._last_robot = np.array(robot_twist, dtype=np.float64)
+        self._belief = np.array(belief, dtype=np.float64)
+        self._last_user = np.array(user_twist, dtype=np.float64)
+
+    def _ticked(self) -> bool:
+        """After the arm moved one period: count the tick, check contact, reach and time."""
         self.tick += 1
         if self.arm.obstacle_contact(ee_only=COLLISION_EE_ONLY):
             self.collided = True
@@ -280,6 +305,26 @@ def shared_arm(sim: str = "kinematic") -> Any:
     return _ARMS[sim]
 
 
+def _loop_floats(ep: Episode, human: Any, policy: Any) -> None:
+    """The loop of :func:`run_episode` on Python floats: the same calls as observe ->
+    ``human.act`` -> ``policy.act`` -> ``advance``, through their float entries
+    (``SimulatedHuman.command``, ``act_floats``, ``advance_floats``), without the (6,) arrays
+    and checks in between; the last belief and commands are recorded once, at the end."""
+    from sa_qd_assist.hindsight import unit_quat
+
+    arm, isfinite = ep.arm, math.isfinite
+    r = u = None
+    while not ep.done:
+        pos, quat = arm.ee_pose_floats()
+        if not all(map(isfinite, pos + quat)):  # as SimulatedHuman.act / policy.act check
+            raise ValueError(f"ee pose: expected finite values, got {pos} {quat}")
+        u = human.command(pos[0], pos[1])
+        r = policy.act_floats(pos, unit_quat(quat), u)
+        ep.advance_floats(r)
+    if r is not None:
+        ep.record_last(r, policy.belief, u)
+
+
 def run_episode(scenario: Scenario, policy_name: str, *, sim: str = "kinematic",
                 rate_hz: float = DEFAULT_RATE_HZ, arm: Any = None, trace: bool = False,
                 human: Any = None) -> EpisodeResult:
@@ -298,11 +343,14 @@ def run_episode(scenario: Scenario, policy_name: str, *, sim: str = "kinematic",
                  trace=trace)
     user = human if human is not None else SimulatedHuman(scenario, ep.scene)
     policy.reset(ep.scene)
-    while not ep.done:
-        obs = ep.observe()
-        u = user.act(obs.ee_pos)
-        r = policy.act(obs.ee_pos, obs.ee_quat, u, ep.dt)
-        ep.advance(r, belief=policy.belief, user_twist=u)
+    if human is None and not trace and hasattr(ep.arm, "step_floats"):
+        _loop_floats(ep, user, policy)
+    else:
+        while not ep.done:
+            obs = ep.observe()
+            u = user.act(obs.ee_pos)
+            r = policy.act(obs.ee_pos, obs.ee_quat, u, ep.dt)
+            ep.advance(r, belief=policy.belief, user_twist=u)
     res = ep.result()
     if trace and res.trace is not None and hasattr(user, "waypoints"):
         res.trace["waypoints"] = np.asarray(user.waypoints).tolist()

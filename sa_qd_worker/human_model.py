@@ -199,6 +199,11 @@ class SimulatedHuman:
                 f"ee_pos: expected a finite (3,) array, got shape {ee.shape} {ee.tolist()}"
             )
         x, y, _ = ee.tolist()
+        return np.array(self.command(x, y))
+
+    def command(self, x: float, y: float) -> tuple[float, float, float, float, float, float]:
+        """:meth:`act` for the end effector's horizontal position ``(x, y)`` [m], base frame,
+        given as finite Python floats (not checked): the twist as a 6-tuple [m/s, rad/s]."""
         self._advance(x, y)
         wx, wy, _ = self._wp[self._index]
         buf = self._buf
@@ -208,4 +213,4 @@ class SimulatedHuman:
         if norm > HUMAN_CLIP_NORM:
             k = HUMAN_CLIP_NORM / norm
             cx, cy = cx * k, cy * k
-        return np.array((USER_TRANSLATION_SCALE * cx, USER_TRANSLATION_SCALE * cy, 0.0, 0.0, 0.0, 0.0))
+        return (USER_TRANSLATION_SCALE * cx, USER_TRANSLATION_SCALE * cy, 0.0, 0.0, 0.0, 0.0)
