@@ -2,7 +2,8 @@
 
 For each simulation mode and control rate it runs the same fixed scenarios (explicit seed)
 through the episode loop of :func:`sa_qd_worker.episode.run_episode`, timing each part:
-physics (``arm.step``), state read-out (``observe``), human (``act``), policy (``act``),
+physics (``arm.step_floats``), state read-out (``observe``: the pose), human (``command``),
+policy (``act_floats``),
 episode bookkeeping (termination checks) and the measures (``result``, incl. rationality).
 """
 
@@ -34,7 +35,13 @@ def _scenarios(n: int, goals: int, seed: int):
 
 
 def time_episodes(scenarios, policy_name: str, *, sim: str, rate_hz: float) -> dict[str, float]:
-    """Run the episodes with a timed copy of the in-process loop; seconds per part."""
+    """Run the episodes with a timed copy of the in-process loop; seconds per part.
+
+    The loop is :func:`sa_qd_worker.episode._loop_floats` (what :func:`run_episode` runs).
+    """
+    import math
+
+    from sa_qd_assist.hindsight import unit_quat
     from sa_qd_assist.policies import make_policy
     from sa_qd_worker.episode import Episode, shared_arm
     from sa_qd_worker.human_model import SimulatedHuman
@@ -43,6 +50,7 @@ def time_episodes(scenarios, policy_name: str, *, sim: str, rate_hz: float) -> d
     parts = dict.fromkeys(("reset", "physics", "observe", "human", "policy", "bookkeeping", "measures"), 0.0)
     ticks = 0
     pc = time.perf_counter
+    isfinite = math.isfinite
     t_all = pc()
     for sc in scenarios:
         t = pc()
@@ -51,31 +59,36 @@ def time_episodes(scenarios, policy_name: str, *, sim: str, rate_hz: float) -> d
         human = SimulatedHuman(sc, ep.scene)
         policy.reset(ep.scene)
         parts["reset"] += pc() - t
-        step = arm.step
+        step = arm.step_floats
 
         def timed_step(twist, dt, _step=step):
             t0 = pc()
             _step(twist, dt)
             parts["physics"] += pc() - t0
 
-        arm.step = timed_step
+        arm.step_floats = timed_step
+        r = u = None
         try:
             while not ep.done:
                 t0 = pc()
-                obs = ep.observe()
+                pos, quat = arm.ee_pose_floats()
+                if not all(map(isfinite, pos + quat)):
+                    raise ValueError(f"ee pose: expected finite values, got {pos} {quat}")
                 t1 = pc()
-                u = human.act(obs.ee_pos)
+                u = human.command(pos[0], pos[1])
                 t2 = pc()
-                r = policy.act(obs.ee_pos, obs.ee_quat, u, ep.dt)
+                r = policy.act_floats(pos, unit_quat(quat), u)
                 t3 = pc()
-                ep.advance(r, belief=policy.belief, user_twist=u)
+                ep.advance_floats(r)
                 t4 = pc()
                 parts["observe"] += t1 - t0
                 parts["human"] += t2 - t1
                 parts["policy"] += t3 - t2
                 parts["bookkeeping"] += t4 - t3
+            if r is not None:
+                ep.record_last(r, policy.belief, u)
         finally:
-            del arm.step
+            del arm.step_floats
         t = pc()
         ep.result()
         parts["measures"] += pc() - t
