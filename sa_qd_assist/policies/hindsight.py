@@ -92,14 +92,19 @@ def act_inputs(ee_pos, ee_quat, user_twist, dt) -> tuple[Vec3, Quat, Twist]:
         ValueError: bad shape, non-finite values, a zero quaternion or dt <= 0.
     """
     p = _as_floats("ee_pos", ee_pos, 3)
-    q = _as_floats("ee_quat", ee_quat, 4)
-    n = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
-    if n == 0.0:
-        raise ValueError("ee_quat: expected a non-zero quaternion, got norm 0")
+    q = unit_quat(_as_floats("ee_quat", ee_quat, 4))
     u = _as_floats("user_twist", user_twist, 6)
     if not (math.isfinite(dt) and dt > 0):
         raise ValueError(f"dt: expected a finite value > 0 [s], got {dt!r}")
-    return p, (q[0] / n, q[1] / n, q[2] / n, q[3] / n), u
+    return p, q, u
+
+
+def unit_quat(q: tuple[float, ...]) -> Quat:
+    """A finite xyzw 4-tuple of floats normalised (as ``act`` does); ValueError if it is zero."""
+    n = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
+    if n == 0.0:
+        raise ValueError("ee_quat: expected a non-zero quaternion, got norm 0")
+    return (q[0] / n, q[1] / n, q[2] / n, q[3] / n)
 
 
 def check_act_inputs(ee_pos, ee_quat, user_twist, dt) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -183,9 +188,9 @@ class GoalEvaluator:
         goals = tuple(scene.goals)
         if len(goals) < 1:
             raise ValueError("scene.goals: expected at least 1 goal, got 0")
-        #: per goal, its targets as (position 3-tuple [m], unit xyzw quaternion 4-tuple): the
-        #: per-episode constants of the scalar per-tick path
-        self._goal_targets: list[list[tuple[Vec3, Quat]]] = []
+        #: per goal, its targets as (position 3-tuple [m], unit xyzw quaternion 4-tuple, end half
+        #: of the wrapping path or None): the per-episode constants of the scalar per-tick path
+        self._goal_targets: list[list[tuple[Vec3, Quat, obstacle_path.PathEnd | None]]] = []
         for i, g in enumerate(goals):
             t = np.asarray(g.targets, dtype=np.float64)
             q = np.asarray(g.target_quats, dtype=np.float64)
@@ -199,7 +204,8 @@ class GoalEvaluator:
                 )
             q = q / np.linalg.norm(q, axis=1, keepdims=True)
             q = q / np.sqrt(np.sum(q * q, axis=1, keepdims=True))  # again, as rotation_vector_between did per tick
-            self._goal_targets.append([(tuple(tk), tuple(qk)) for tk, qk in zip(t.tolist(), q.tolist(), strict=True)])
+            self._goal_targets.append(
+                [(tuple(tk), tuple(qk), None) for tk, qk in zip(t.tolist(), q.tolist(), strict=True)])
         self.n_goals = len(goals)
         self.linear = bool(linear)
         self.apply_time = float(action_apply_time)
@@ -218,6 +224,11 @@ class GoalEvaluator:
             self._center = tuple(self.obstacle_center.tolist())
         #: sphere radius inflated by the path margin [m]
         self._path_radius = self.obstacle_radius + float(path_margin)
+        if self.use_obstacle:  # each target's end half of the wrapping paths, once per episode
+            self._goal_targets = [
+                [(t, tq, obstacle_path.path_end(t, self._center, self._path_radius)) for t, tq, _ in targets]
+                for targets in self._goal_targets
+            ]
 
     # -- per tick, scalar
     def _evaluate(self, p: Vec3, q: Quat, u: Twist) -> RawEvaluation:
@@ -228,34 +239,39 @@ class GoalEvaluator:
         use_obstacle, center, path_radius = self.use_obstacle, self._center, self._path_radius
         pa = (p[0] + u[0] * T, p[1] + u[1] * T, p[2] + u[2] * T)  # after the user's action
         qa = costs.rotate_quat_tuple(q, (u[3], u[4], u[5]), T)
+        same_rotation = qa is q  # no rotation commanded: the angles after = the angles now
         q_conj = (-q[0], -q[1], -q[2], q[3])
         qa_conj = (-qa[0], -qa[1], -qa[2], qa[3])
+        if use_obstacle:  # the start halves of the paths from p and from pa, shared by all targets
+            start_now = obstacle_path.path_start(p, center, path_radius)
+            start_after = obstacle_path.path_start(pa, center, path_radius)
         values: list[float] = []
         q_values: list[float] = []
         actions: list[Twist] = []
         best_targets: list[int] = []
         for targets in self._goal_targets:
             best_v = 0.0
-            for k, (t, tq) in enumerate(targets):
+            for k, (t, tq, end) in enumerate(targets):
                 # V at the current state
                 if use_obstacle:
-                    d_now = obstacle_path.fast_path(p, t, center, path_radius).length()
+                    d_now = obstacle_path.split_path(start_now, end, p, t, center, path_radius).length()
                 else:
                     dx, dy, dz = t[0] - p[0], t[1] - p[1], t[2] - p[2]
                     d_now = math.sqrt(dx * dx + dy * dy + dz * dz)
-                th_now = costs.rotation_vector_tuple(tq, q_conj)[3]
+                r_now = costs.rotation_vector_tuple(tq, q_conj)
+                th_now = r_now[3]
                 v = trans.value(d_now) + rot.value(th_now)
                 if k > 0 and not v < best_v:  # the first target with the lowest V wins (numpy.argmin)
                     continue
                 # Q (and, below, the action) from the state after the user's action: best target only
                 path_after = None
                 if use_obstacle:
-                    path_after = obstacle_path.fast_path(pa, t, center, path_radius)
+                    path_after = obstacle_path.split_path(start_after, end, pa, t, center, path_radius)
                     d_after = path_after.length()
                 else:
                     dx, dy, dz = t[0] - pa[0], t[1] - pa[1], t[2] - pa[2]
                     d_after = math.sqrt(dx * dx + dy * dy + dz * dz)
-                r_after = costs.rotation_vector_tuple(tq, qa_conj)
+                r_after = r_now if same_rotation else costs.rotation_vector_tuple(tq, qa_conj)
                 th_after = r_after[3]
                 qv = trans.cost(d_now) + rot.cost(th_now) + trans.value(d_after) + rot.value(th_after)
                 best_v, best_q, best_k = v, qv, k
@@ -409,22 +425,39 @@ class HindsightPolicy:
         """
         if self._evaluator is None or self._predictor is None:
             raise RuntimeError("act() called before reset(scene)")
-        p, q, u = act_inputs(ee_pos, ee_quat, user_twist, dt)
+        return np.array(self.act_floats(*act_inputs(ee_pos, ee_quat, user_twist, dt)), dtype=np.float64)
+
+    def act_floats(self, p: Vec3, q: Quat, u: Twist) -> list[float]:
+        """:meth:`act` on validated Python floats (see :func:`act_inputs`): ``p`` (3,) [m],
+        ``q`` (4,) unit xyzw (:func:`unit_quat`), ``u`` (6,) [m/s, rad/s] -> twist (6,) list.
+
+        Raises:
+            RuntimeError: called before ``reset``.
+        """
+        if self._evaluator is None or self._predictor is None:
+            raise RuntimeError("act() called before reset(scene)")
         ev = self._evaluator._evaluate(p, q, u)
         prob = self._predictor.update_lists(ev.q_values, ev.values)
         self._last_raw, self._last = ev, None
-        # sum_g p(g) a_g / sum_g p(g) + user twist (+ obstacle push)
+        # sum_g p(g) a_g / sum_g p(g) + user twist (+ obstacle push); sums from 0.0 in goal
+        # order, as the builtin sum() (whose int 0 start also turns a -0.0 into 0.0)
         total = sum(prob)
-        twist = [
-            sum([pg * a for pg, a in zip(prob, column, strict=True)]) / total + uj
-            for column, uj in zip(zip(*ev.actions, strict=True), u, strict=True)
-        ]
+        t0 = t1 = t2 = t3 = t4 = t5 = 0.0
+        for pg, (a0, a1, a2, a3, a4, a5) in zip(prob, ev.actions, strict=True):
+            t0 += pg * a0
+            t1 += pg * a1
+            t2 += pg * a2
+            t3 += pg * a3
+            t4 += pg * a4
+            t5 += pg * a5
+        twist = [t0 / total + u[0], t1 / total + u[1], t2 / total + u[2],
+                 t3 / total + u[3], t4 / total + u[4], t5 / total + u[5]]
         push = self._evaluator._push(p)
         if push is not None:
             twist[0] += push[0]
             twist[1] += push[1]
             twist[2] += push[2]
-        return np.array(twist, dtype=np.float64)
+        return twist
 
     @property
     def belief(self) -> np.ndarray:

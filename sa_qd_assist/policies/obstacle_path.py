@@ -49,6 +49,7 @@ __all__ = [
     "points_along_path",
     "shortest_path",
     "shortest_path_length",
+    "shortest_path_lengths",
 ]
 
 #: Safety margin added to the sphere radius [m]. The simulated human flies straight
@@ -196,6 +197,159 @@ def fast_path(a: Vec3, b: Vec3, center: Vec3, inflated_radius: float) -> _Path:
     return _Path(a, b, center, inflated_radius)
 
 
+# --------------------------------------------------------------------------- split fast path
+# The policies resolve paths from 1 or 2 points per tick to every target (up to 9): the half
+# of :class:`_Path` that depends on the start only (its radial exit, e1, alpha) is computed
+# once per point (:class:`PathStart`), the half that depends on the end only once per episode
+# (:class:`PathEnd`), and :class:`SplitPath` combines them with the same operations in the
+# same order as :class:`_Path`, so lengths and directions are bit-identical to it.
+
+
+class PathStart:
+    """Start-point half of :class:`_Path`: a (3-tuple [m]) and its radial exit from (c, r).
+
+    Build with :func:`path_start` (None when ``a`` is at the centre: its exit then depends on
+    the end point).
+    """
+
+    __slots__ = ("a", "a_s", "alpha", "c", "cos_a", "e1", "r", "rad", "radial_dir", "sin_a")
+
+    def __init__(self, a: Vec3, a_s: Vec3, c: Vec3, r: float) -> None:
+        va = _sub(a_s, c)
+        ra = _norm(va)
+        self.a, self.a_s, self.c, self.r = a, a_s, c, r
+        self.e1 = (va[0] / ra, va[1] / ra, va[2] / ra)
+        self.alpha = alpha = math.acos(min(r / ra, 1.0))
+        self.cos_a, self.sin_a = math.cos(alpha), math.sin(alpha)
+        radial = _sub(a_s, a)
+        self.rad = _norm(radial)
+        self.radial_dir = _scaled_unit(radial) if _norm(radial) > _EPS else None
+
+
+class PathEnd:
+    """End-point half of :class:`_Path`: b (3-tuple [m]) and its radial entry into (c, r).
+
+    Build with :func:`path_end` (None when ``b`` is at the centre).
+    """
+
+    __slots__ = ("b", "b_s", "beta", "rad", "rb", "vb")
+
+    def __init__(self, b: Vec3, b_s: Vec3, c: Vec3, r: float) -> None:
+        self.b, self.b_s = b, b_s
+        self.vb = vb = _sub(b_s, c)
+        self.rb = rb = _norm(vb)
+        self.beta = math.acos(min(r / rb, 1.0))
+        self.rad = _norm(_sub(b, b_s))
+
+
+def _project_out_alone(p: Vec3, c: Vec3, r: float) -> Vec3 | None:
+    """:func:`_project_out` when it does not depend on ``toward``; None when it does."""
+    v = _sub(p, c)
+    if _norm(v) >= r - _EPS:
+        return p
+    if _norm(v) < _EPS:
+        return None
+    u = _scaled_unit(v, r)
+    return (c[0] + u[0], c[1] + u[1], c[2] + u[2])
+
+
+def path_start(a: Vec3, center: Vec3, inflated_radius: float) -> PathStart | None:
+    """The start half of the path from ``a`` (3-tuples [m], unchecked); None at the centre."""
+    a_s = _project_out_alone(a, center, inflated_radius)
+    return None if a_s is None else PathStart(a, a_s, center, inflated_radius)
+
+
+def path_end(b: Vec3, center: Vec3, inflated_radius: float) -> PathEnd | None:
+    """The end half of the path to ``b`` (3-tuples [m], unchecked); None at the centre."""
+    b_s = _project_out_alone(b, center, inflated_radius)
+    return None if b_s is None else PathEnd(b, b_s, center, inflated_radius)
+
+
+class SplitPath:
+    """The path from ``start`` to ``end``: :class:`_Path`'s ``length`` and ``direction``.
+
+    The vector helpers (``_sub``, ``_norm``, ``_scaled_unit``) are written out: the same
+    operations in the same order, without their call overhead (this runs ~10 times a tick).
+    """
+
+    __slots__ = ("_e2", "end", "perp", "start", "theta", "wraps")
+
+    def __init__(self, start: PathStart, end: PathEnd) -> None:
+        e1, vb = start.e1, end.vb
+        along = vb[0] * e1[0] + vb[1] * e1[1] + vb[2] * e1[2]
+        self.perp = (vb[0] - along * e1[0], vb[1] - along * e1[1], vb[2] - along * e1[2])
+        self.theta = math.acos(min(max(along / end.rb, -1.0), 1.0))
+        self.start, self.end = start, end
+        self.wraps = self.theta > start.alpha + end.beta + 1e-12
+        self._e2: Vec3 | None = None
+
+    def e2(self) -> Vec3:
+        """In-plane unit vector perpendicular to e1, towards the end (:class:`_Path` ``e2``)."""
+        if self._e2 is None:
+            px, py, pz = self.perp
+            n = math.sqrt(px * px + py * py + pz * pz)
+            self._e2 = (px / n, py / n, pz / n) if n > _EPS * max(self.end.rb, 1.0) else \
+                _perpendicular(self.start.e1)
+        return self._e2
+
+    def _tangent_a(self, e2: Vec3) -> Vec3:
+        """The tangent point from the start, ``arc_point(phi_a)``."""
+        st = self.start
+        c, r, (e1x, e1y, e1z), cp, sp = st.c, st.r, st.e1, st.cos_a, st.sin_a
+        return (c[0] + r * (cp * e1x + sp * e2[0]), c[1] + r * (cp * e1y + sp * e2[1]),
+                c[2] + r * (cp * e1z + sp * e2[2]))
+
+    def length(self) -> float:
+        """Total length [m] (:meth:`_Path.length`)."""
+        st, end = self.start, self.end
+        ax, ay, az = st.a_s
+        bx, by, bz = end.b_s
+        total = st.rad
+        if self.wraps:
+            e2 = self.e2()
+            tx, ty, tz = self._tangent_a(e2)
+            dx, dy, dz = tx - ax, ty - ay, tz - az
+            total += math.sqrt(dx * dx + dy * dy + dz * dz)
+            phi_b = self.theta - end.beta
+            total += st.r * (phi_b - st.alpha)
+            c, r, (e1x, e1y, e1z) = st.c, st.r, st.e1
+            cp, sp = math.cos(phi_b), math.sin(phi_b)
+            dx = bx - (c[0] + r * (cp * e1x + sp * e2[0]))
+            dy = by - (c[1] + r * (cp * e1y + sp * e2[1]))
+            dz = bz - (c[2] + r * (cp * e1z + sp * e2[2]))
+            total += math.sqrt(dx * dx + dy * dy + dz * dz)
+        else:
+            dx, dy, dz = bx - ax, by - ay, bz - az
+            total += math.sqrt(dx * dx + dy * dy + dz * dz)
+        return total + end.rad
+
+    def direction(self) -> Vec3:
+        """Unit direction of the path at the start (:meth:`_Path.direction`)."""
+        st, end = self.start, self.end
+        if st.radial_dir is not None:
+            return st.radial_dir
+        if self.wraps:
+            e2 = self.e2()
+            to_tangent = _sub(self._tangent_a(e2), st.a_s)
+            if _norm(to_tangent) > _EPS:
+                return _scaled_unit(to_tangent)
+            s, c = -st.sin_a, st.cos_a
+            e1 = st.e1
+            return (s * e1[0] + c * e2[0], s * e1[1] + c * e2[1], s * e1[2] + c * e2[2])
+        d = _sub(end.b_s, st.a)
+        if _norm(d) <= _EPS:
+            d = _sub(end.b, st.a)
+        return _scaled_unit(d) if _norm(d) > _EPS else (0.0, 0.0, 0.0)
+
+
+def split_path(start: PathStart | None, end: PathEnd | None, a: Vec3, b: Vec3, center: Vec3,
+               inflated_radius: float) -> SplitPath | _Path:
+    """The path from ``a`` to ``b`` from its halves (:func:`fast_path` when one is None)."""
+    if start is None or end is None:
+        return _Path(a, b, center, inflated_radius)
+    return SplitPath(start, end)
+
+
 # --------------------------------------------------------------------------- array plan
 
 
@@ -306,6 +460,33 @@ def shortest_path_length(
         ValueError: bad shapes, non-finite values, radius <= 0 or margin < 0.
     """
     return _checked_path(a, b, center, radius, margin).length()
+
+
+def shortest_path_lengths(
+    points: np.ndarray,
+    b: np.ndarray,
+    center: np.ndarray,
+    radius: float,
+    *,
+    margin: float = DEFAULT_MARGIN,
+) -> np.ndarray:
+    """:func:`shortest_path_length` from each of many start points to one end (same values).
+
+    Args:
+        points (np.ndarray): (n,3) start points [m], n >= 1.
+        b, center, radius, margin: as in :func:`shortest_path_length`.
+    Returns:
+        (n,) path lengths [m].
+    Raises:
+        ValueError: as :func:`shortest_path_length`, or ``points`` not a finite (n,3) array.
+    """
+    pts = np.asarray(points, dtype=np.float64)
+    if pts.ndim != 2 or pts.shape[1] != 3 or pts.shape[0] < 1 or not np.all(np.isfinite(pts)):
+        raise ValueError(f"points: expected a finite (n,3) array with n >= 1, got shape {pts.shape}")
+    first = _checked_path(pts[0], b, center, radius, margin)  # validates b, center, radius, margin
+    bt, c, r = first.b, first.c, first.r
+    end = path_end(bt, c, r)
+    return np.array([split_path(path_start(a, c, r), end, a, bt, c, r).length() for a in map(tuple, pts.tolist())])
 
 
 def shortest_path(

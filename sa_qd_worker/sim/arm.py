@@ -53,6 +53,7 @@ from typing import Any
 
 import numpy as np
 import pybullet
+from numpy.linalg import _umath_linalg
 
 from sa_qd_assist.core import frame
 
@@ -162,6 +163,17 @@ def _quat_normalized(q: tuple[float, ...]) -> tuple[float, float, float, float]:
     return (q[0] / n, q[1] / n, q[2] / n, q[3] / n)
 
 
+def _solve(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``np.linalg.solve(a, b)`` for a (6, 6) float64 matrix and a (6,) float64 vector.
+
+    Calls the LAPACK gufunc behind ``np.linalg.solve`` directly (the same routine, so the
+    same bits) without its ~3 us of argument handling and ``errstate`` set-up. Only for
+    well-conditioned ``a`` (the damped ``J J^T + DLS_DAMPING^2 I`` is positive definite):
+    a singular matrix would give nan with a RuntimeWarning instead of ``LinAlgError``.
+    """
+    return _umath_linalg.solve1(a, b, signature="dd->d")
+
+
 # ----------------------------------------------------------------------------- the arm
 class JacoArm:
     """The JACO2 arm on a table with bottles and an optional obstacle, one PyBullet client.
@@ -266,6 +278,8 @@ class JacoArm:
         self._inv_vlim = (1.0 / self._vlim).tolist()
         self._damping = (DLS_DAMPING * DLS_DAMPING) * np.eye(6)
         self._zeros6 = [0.0] * 6
+        self._last_dt: Any = None  # the control period last checked by step() [s], and its substeps
+        self._n_sub = 0
         # Default PyBullet velocity motors off in both modes; dynamic mode sets its own.
         pybullet.setJointMotorControlArray(
             self._robot,
@@ -303,7 +317,7 @@ class JacoArm:
         self._contact_distance = 0.0
 
         self._q_start = self._solve_start_pose()
-        self._set_joint_state(self._q_start, np.zeros(6))
+        self._set_joint_state(self._q_start.tolist(), self._zeros6)
         if self._mode == "dynamic":
             self._set_motors(np.zeros(6))
         self._saved_state = pybullet.saveState(physicsClientId=cid)
@@ -324,19 +338,19 @@ class JacoArm:
         q = np.array(START_SEED, dtype=np.float64)
         err = math.inf
         for _ in range(500):
-            self._set_joint_state(q, np.zeros(6))
+            self._set_joint_state(q.tolist(), self._zeros6)
             pos, quat = self._ee_link_pose()
             e = np.concatenate([target_p - pos, _quat_error(target_q, quat)])
             err = float(np.linalg.norm(e))
             if err < 1e-12:
                 break
-            jac = self._jacobian(q)
+            jac = self._jacobian(q.tolist())
             dq = jac.T @ np.linalg.solve(jac @ jac.T + 1e-8 * np.eye(6), e)
             q = q + dq * min(1.0, 0.2 / float(np.max(np.abs(dq))))
         q = np.where(self._limited & (q < self._lower), q + 2 * np.pi, q)
         q = np.where(self._limited & (q > self._upper), q - 2 * np.pi, q)
         q = np.where(self._limited, q, np.remainder(q + np.pi, 2 * np.pi) - np.pi)
-        self._set_joint_state(q, np.zeros(6))
+        self._set_joint_state(q.tolist(), self._zeros6)
         pos, quat = self._ee_link_pose()
         perr = float(np.linalg.norm(pos - target_p))
         aerr = float(np.linalg.norm(_quat_error(target_q, quat)))
@@ -350,12 +364,13 @@ class JacoArm:
     # ------------------------------------------------------------------ low level
     # Per-tick state is kept in Python floats (lists/tuples): on 3- and 6-vectors that is
     # several times faster than numpy, and step() runs ~10^3 times per episode.
-    def _set_joint_state(self, q: Any, qd: Any) -> None:
+    def _set_joint_state(self, q: list[float], qd: list[float]) -> None:
+        """Set the joint angles (6,) [rad] and speeds (6,) [rad/s], lists of Python floats."""
         pybullet.resetJointStatesMultiDof(
             self._robot,
             self._joints,
-            [[float(v)] for v in q],
-            [[float(v)] for v in qd],
+            [[v] for v in q],
+            [[v] for v in qd],
             physicsClientId=self._cid,
         )
 
@@ -380,18 +395,19 @@ class JacoArm:
         )
         return np.array(state[0], dtype=np.float64), tuple(state[1])
 
-    def _jacobian(self, q: Any) -> np.ndarray:
-        """(6, 6) geometric Jacobian [linear; angular] of the grasp point at ``q``, base frame."""
+    def _jacobian(self, q: list[float]) -> np.ndarray:
+        """(6, 6) geometric Jacobian [linear; angular] of the grasp point at ``q`` (6 Python
+        floats [rad]), base frame."""
         lin, ang = pybullet.calculateJacobian(
             self._robot,
             self._ee_link,
             (0.0, 0.0, 0.0),
-            [float(v) for v in q],
+            q,
             self._zeros6,
             self._zeros6,
             physicsClientId=self._cid,
         )
-        return np.array(lin + ang, dtype=np.float64)
+        return np.array([*lin[0], *lin[1], *lin[2], *ang[0], *ang[1], *ang[2]]).reshape(6, 6)
 
     def _update_pose(self) -> None:
         state = pybullet.getLinkState(
@@ -522,31 +538,39 @@ class JacoArm:
             ValueError: ``twist`` not a finite (6,) array or bad ``dt``.
             RuntimeError: after close().
         """
-        self._check_open()
         tw = np.asarray(twist, dtype=np.float64)
         tl = tw.tolist()
         if tw.shape != (6,) or not all(map(math.isfinite, tl)):
+            self._check_open()
             raise ValueError(f"twist: expected a finite (6,) array, got {twist!r}")
-        if not (isinstance(dt, (int, float, np.floating)) and math.isfinite(dt) and dt > 0.0):
-            raise ValueError(f"dt: expected a finite period > 0 [s], got {dt!r}")
-        n_sub = round(dt * self._physics_hz)
-        if n_sub < 1:
-            raise ValueError(
-                f"dt: expected >= 0.5 / physics_hz = {0.5 / self._physics_hz:g} s, got {dt!r}"
-            )
+        self.step_floats(tl, dt)
+
+    def step_floats(self, twist: list[float], dt: float) -> None:
+        """:meth:`step` for a twist given as 6 finite Python floats (not checked).
+
+        Raises:
+            ValueError: bad ``dt``. RuntimeError: after close().
+        """
+        self._check_open()
+        if dt != self._last_dt:  # the same period at every tick: checked once
+            self._last_dt, self._n_sub = self._check_period(dt)
+        n_sub = self._n_sub
         dt = float(dt)
-        vx, vy, vz, wx, wy, wz = tl
+        vx, vy, vz, wx, wy, wz = twist
 
         qdot = self._control(vx, vy, vz, wx, wy, wz)
         if self._mode == "kinematic":
-            q = [a + b * dt for a, b in zip(self._q, qdot, strict=True)]
+            q = [a + b * dt for a, b in zip(self._q, qdot, strict=False)]  # both (6,)
+            lower, upper = self._lower_l, self._upper_l
             for i in self._limited_idx:  # revolute joints stop at their limits
-                if q[i] < self._lower_l[i]:
-                    q[i], qdot[i] = self._lower_l[i], 0.0
-                elif q[i] > self._upper_l[i]:
-                    q[i], qdot[i] = self._upper_l[i], 0.0
+                if q[i] < lower[i]:
+                    q[i], qdot[i] = lower[i], 0.0
+                elif q[i] > upper[i]:
+                    q[i], qdot[i] = upper[i], 0.0
             self._q, self._qd = q, qdot
-            self._set_joint_state(q, qdot)
+            pybullet.resetJointStatesMultiDof(  # as _set_joint_state(q, qdot)
+                self._robot, self._joints, [[v] for v in q], [[v] for v in qdot], physicsClientId=self._cid
+            )
         else:
             self._set_motors(qdot)
             for _ in range(n_sub):
@@ -554,7 +578,10 @@ class JacoArm:
             states = pybullet.getJointStates(self._robot, self._joints, physicsClientId=self._cid)
             self._q = [st[0] for st in states]
             self._qd = [st[1] for st in states]
-        self._update_pose()
+        state = pybullet.getLinkState(  # as _update_pose()
+            self._robot, self._ee_link, computeForwardKinematics=1, physicsClientId=self._cid
+        )
+        self._pos, self._quat = state[0], state[1]
 
         # Integrate the reference over the period.
         rx, ry, rz = self._p_ref
@@ -563,6 +590,17 @@ class JacoArm:
             self._q_ref = _quat_normalized(
                 _quat_mul(_quat_exp(wx * dt, wy * dt, wz * dt), self._q_ref)
             )
+
+    def _check_period(self, dt: Any) -> tuple[float, int]:
+        """``(dt, n_sub)`` for a valid control period ``dt`` [s]; raises ValueError otherwise."""
+        if not (isinstance(dt, (int, float, np.floating)) and math.isfinite(dt) and dt > 0.0):
+            raise ValueError(f"dt: expected a finite period > 0 [s], got {dt!r}")
+        n_sub = round(dt * self._physics_hz)
+        if n_sub < 1:
+            raise ValueError(
+                f"dt: expected >= 0.5 / physics_hz = {0.5 / self._physics_hz:g} s, got {dt!r}"
+            )
+        return dt, n_sub
 
     def _control(
         self, vx: float, vy: float, vz: float, wx: float, wy: float, wz: float
@@ -587,8 +625,10 @@ class JacoArm:
             [vx + kp * ex, vy + kp * ey, vz + kp * ez, wx + ko * ox, wy + ko * oy, wz + ko * oz]
         )
         jac = self._jacobian(self._q)
-        qdot = (jac.T @ np.linalg.solve(jac @ jac.T + self._damping, xdot)).tolist()
-        ratio = max(abs(a) * b for a, b in zip(qdot, self._inv_vlim, strict=True))
+        a = jac @ jac.T
+        a += self._damping
+        qdot = (jac.T @ _solve(a, xdot)).tolist()
+        ratio = max([abs(a) * b for a, b in zip(qdot, self._inv_vlim, strict=False)])  # both (6,)
         if ratio > VELOCITY_LIMIT_FRACTION:
             k = VELOCITY_LIMIT_FRACTION / ratio
             qdot = [a * k for a in qdot]
@@ -598,6 +638,11 @@ class JacoArm:
         """Grasp-point pose, base frame: (position (3,) [m], xyzw quaternion (4,)), float64."""
         self._check_open()
         return np.array(self._pos, dtype=np.float64), np.array(self._quat, dtype=np.float64)
+
+    def ee_pose_floats(self) -> tuple[tuple[float, float, float], tuple[float, float, float, float]]:
+        """:meth:`ee_pose` as tuples of Python floats: (position 3-tuple [m], xyzw 4-tuple)."""
+        self._check_open()
+        return self._pos, self._quat
 
     def reference_pose(self) -> tuple[np.ndarray, np.ndarray]:
         """The integrated reference being tracked: (position (3,) [m], xyzw quaternion (4,))."""

@@ -43,8 +43,9 @@ the actual action instead of the anchored ring gives the same picture (37 cells)
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
-from scipy.special import logsumexp
 
 from sa_qd_assist.core.scenario import Scenario
 from sa_qd_assist.core.scene import Scene
@@ -72,6 +73,48 @@ LENGTH_UNIT: float = 1.0
 _TIE_TOL: float = 1e-12
 
 
+def _logsumexp(a: np.ndarray, axis: int) -> np.ndarray:
+    """``scipy.special.logsumexp(a, axis=axis)`` for a finite float64 array, same bits.
+
+    The algorithm of scipy 1.17 (pinned in requirements.lock) with the same numpy operations
+    in the same order, without its array-API dispatch (~0.1 ms a call): the maxima along
+    ``axis`` are taken out of the sum (``log1p(sum exp(a - max) / m) + log(m) + max``, ``m``
+    their count) and a non-finite result falls back to ``log(sum(exp(a)))``.
+    tests/unit/test_rationality.py checks it against scipy.
+
+    Args:
+        a: float64 array, finite values. axis: the axis summed over.
+    Returns:
+        ``a`` without ``axis``.
+    """
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        a_max = np.max(a, axis=axis, keepdims=True)
+        is_max = a == a_max
+        m = np.count_nonzero(is_max, axis=axis, keepdims=True).astype(a.dtype)  # scipy: a float sum of 0/1
+        e = np.exp(a - a_max)
+        np.putmask(e, is_max, 0.0)  # scipy sets the maxima to -inf before exp: exp(-inf - max) = 0.0
+        s = np.sum(e, axis=axis, keepdims=True, dtype=a.dtype)
+        s = np.where(s == 0, s, s / m)
+        sgn = np.sign(s + 1) * np.sign(m)
+        s = np.where(s < -1, -s - 2, s)
+        out = np.log1p(s) + np.log(np.abs(m)) + a_max
+        out[sgn < 0] = np.nan
+        finite = np.isfinite(out)
+        if not np.all(finite):  # scipy's fallback (never taken for finite ``a``)
+            out = np.where(finite, out, np.log(np.sum(np.exp(a), axis=axis, keepdims=True)))
+    return np.squeeze(out, axis=axis)
+
+
+@functools.lru_cache(maxsize=8)
+def _ring(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """(cos, sin) (n,) of the angles ``2 pi k / n``, k = 0..n-1 (read-only, computed once per n)."""
+    ang = 2.0 * np.pi * np.arange(n) / n
+    c, s = np.cos(ang), np.sin(ang)
+    c.setflags(write=False)
+    s.setflags(write=False)
+    return c, s
+
+
 def candidate_actions(u: np.ndarray, n_directions: int = N_DIRECTIONS) -> np.ndarray:
     """``u`` rotated about the vertical axis by ``2 pi k / n``, ``k = 0..n-1``.
 
@@ -88,9 +131,8 @@ def candidate_actions(u: np.ndarray, n_directions: int = N_DIRECTIONS) -> np.nda
         raise ValueError(f"u: expected shape (3,), got {u.shape}")
     if isinstance(n_directions, bool) or int(n_directions) != n_directions or n_directions < 2:
         raise ValueError(f"n_directions: expected an integer >= 2, got {n_directions!r}")
-    ang = 2.0 * np.pi * np.arange(int(n_directions)) / int(n_directions)
-    c, s = np.cos(ang), np.sin(ang)
-    out = np.empty((len(ang), 3))
+    c, s = _ring(int(n_directions))
+    out = np.empty((len(c), 3))
     out[:, 0] = c * u[0] - s * u[1]
     out[:, 1] = s * u[0] + c * u[1]
     out[:, 2] = u[2]
@@ -144,16 +186,11 @@ def beta_log_posterior(
         if obstacle_center is None:
             dist = np.linalg.norm(cand - g, axis=1)
         else:
-            dist = np.array(
-                [
-                    obstacle_path.shortest_path_length(p, g, obstacle_center, obstacle_radius)
-                    for p in cand
-                ]
-            )
+            dist = obstacle_path.shortest_path_lengths(cand, g, obstacle_center, obstacle_radius)
         q = (-np.linalg.norm(u) - dist) / length_unit  # (K,), q[0] = the actual action
         logits = b[:, None] * q[None, :]
-        log_post += logits[:, 0] - logsumexp(logits, axis=1)
-    return log_post - logsumexp(log_post)
+        log_post += logits[:, 0] - _logsumexp(logits, axis=1)
+    return log_post - _logsumexp(log_post, axis=0)
 
 
 def map_beta(log_posterior: np.ndarray, betas: np.ndarray = BETA_GRID) -> float:
