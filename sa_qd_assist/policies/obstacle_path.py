@@ -1,5 +1,8 @@
 """Shortest path between two points around a spherical obstacle (3-D).
 
+(Over 500 lines on purpose: the path geometry and its bit-identical per-tick split live
+together, tested against each other.)
+
 The paper's appendix models the obstacle as a sphere and, when the straight segment to
 the goal intersects it, uses the length of the shortest path that wraps around it. Used
 by the obstacle-aware value and by the simulated human's waypoints.

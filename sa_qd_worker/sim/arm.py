@@ -1,5 +1,9 @@
 """Kinova JACO2 6-DOF arm (j2s6s200) in PyBullet, driven by Cartesian velocity commands.
 
+(Over 500 lines on purpose: one class owns one PyBullet connection and its state; the
+kinematic and dynamic modes and the per-tick float path share that state, and splitting
+them would pass the connection and the cached link data between modules.)
+
 World (one ``pybullet.DIRECT`` connection per :class:`JacoArm`; PyBullet world = the robot
 **base frame** of :mod:`sa_qd_assist.core.frame`): a table (box, top at z = 0), the robot base at
 the origin on it, a pool of 3 bottles (cylinders of ``frame.BOTTLE_RADIUS`` x
