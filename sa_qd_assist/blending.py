@@ -172,14 +172,15 @@ class BlendingPolicy:
         ev = self._evaluator._evaluate(p, q, u)
         prob = self._predictor.update_lists(ev.q_values, ev.values)
         self._last_raw, self._last = ev, None
-        robot = list(ev.actions[max(range(len(prob)), key=prob.__getitem__)])  # first most probable
+        robot = list(ev.actions[prob.index(max(prob))])  # the first most probable goal (numpy.argmax)
         push = self._evaluator._push(p)
         if push is not None:
             robot[0] += push[0]
             robot[1] += push[1]
             robot[2] += push[2]
         alpha = self._alpha = blend_alpha(_confidence(prob), self.mode)
-        return [alpha * r + (1.0 - alpha) * uj for r, uj in zip(robot, u, strict=True)]
+        beta = 1.0 - alpha
+        return [alpha * r + beta * uj for r, uj in zip(robot, u, strict=False)]  # both (6,)
 
     @property
     def belief(self) -> np.ndarray:
