@@ -12,6 +12,7 @@ Layout (TOML): top-level run keys, then one table per concern::
     seed = 0
     policy = "ho"
     sim = "kinematic"
+    advance_rule = "reference"     # the simulated user's waypoint advance: reference | proximity
     # rate_hz omitted = the worker's default
     checkpoint_every = 100         # evaluations between checkpoints
 
@@ -47,6 +48,7 @@ __all__ = [
     "POLICIES",
     "RANKERS",
     "SIMS",
+    "ADVANCE_RULES",
     "CMAESSettings",
     "ConfigError",
     "DispatchSettings",
@@ -62,6 +64,9 @@ __all__ = [
 ALGORITHMS = registry.ALGORITHM_NAMES
 POLICIES = POLICY_NAMES
 SIMS = ("kinematic", "dynamic")
+#: The simulated user's waypoint-advance rules (= sa_qd_worker.sim.human_model.ADVANCE_RULES;
+#: the first, the authors' own rule, is the default).
+ADVANCE_RULES = ("reference", "proximity")
 RANKERS = ("imp", "2imp", "obj", "2obj", "rd", "2rd")
 RESTARTS = ("bipop", "ipop")
 
@@ -296,6 +301,7 @@ class RunConfig:
     policy: str = _f("ho", "str")
     rate_hz: float | None = _f(None, "float?")
     sim: str = _f("kinematic", "str")
+    advance_rule: str = _f("reference", "str")
     checkpoint_every: int = _f(100, "int")
     map_elites: MapElitesSettings = field(default_factory=MapElitesSettings)
     cma_es: CMAESSettings = field(default_factory=CMAESSettings)
@@ -323,6 +329,8 @@ class RunConfig:
                                           and self.rate_hz > 0),
                  "rate_hz", "float > 0 or omitted", self.rate_hz)
         _require(self.sim in SIMS, "sim", f"one of {list(SIMS)}", self.sim)
+        _require(self.advance_rule in ADVANCE_RULES, "advance_rule", f"one of {list(ADVANCE_RULES)}",
+                 self.advance_rule)
         _require(isinstance(self.checkpoint_every, int) and self.checkpoint_every >= 1,
                  "checkpoint_every", "int >= 1", self.checkpoint_every)
         object.__setattr__(self, "measures", dict(self.measures))

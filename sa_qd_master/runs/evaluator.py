@@ -27,6 +27,8 @@ class EvalOptions:
         policy: Assistance policy name ('ho', 'ho-nolinear', 'blend-timid', 'blend-aggressive').
         sim: 'kinematic' or 'dynamic'.
         rate_hz: Control rate [Hz]; None = the worker's default.
+        advance_rule: The simulated user's waypoint-advance rule ('reference', the
+            default, or 'proximity'; ``sa_qd_worker.sim.human_model``).
         seed: Per-evaluation seed (:func:`eval_seed` of the run seed and the eval id), for
             any stochastic part of an evaluation, so it can be replayed.
     """
@@ -36,15 +38,17 @@ class EvalOptions:
     sim: str = "kinematic"
     rate_hz: float | None = None
     seed: int = 0
+    advance_rule: str = "reference"
 
     def to_dict(self) -> dict[str, Any]:
         """All fields as a plain dict."""
         return dataclasses.asdict(self)
 
     def worker_options(self) -> dict[str, Any]:
-        """``{"policy", "sim", "rate_hz"}``: the options
+        """``{"policy", "sim", "rate_hz", "advance_rule"}``: the options
         ``sa_qd_worker.sim.episode.evaluate_scenario`` accepts."""
-        return {"policy": self.policy, "sim": self.sim, "rate_hz": self.rate_hz}
+        return {"policy": self.policy, "sim": self.sim, "rate_hz": self.rate_hz,
+                "advance_rule": self.advance_rule}
 
 
 @dataclass(frozen=True)

@@ -216,7 +216,7 @@ class _Loop:
     def options(self, eval_id: int) -> EvalOptions:
         c = self.config
         return EvalOptions(run_id=self.run_id, policy=c.policy, sim=c.sim, rate_hz=c.rate_hz,
-                           seed=eval_seed(c.seed, eval_id))
+                           seed=eval_seed(c.seed, eval_id), advance_rule=c.advance_rule)
 
     def submit(self, eval_id: int) -> None:
         flight = self.inflight[eval_id]

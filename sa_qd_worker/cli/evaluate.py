@@ -21,6 +21,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--sim", choices=("kinematic", "dynamic"), default="kinematic",
                    help="kinematic (default, joint velocities integrated) or dynamic (full physics)")
     p.add_argument("--rate", type=float, default=None, metavar="HZ", help="control rate [Hz]")
+    p.add_argument("--advance-rule", choices=("reference", "proximity"), default="reference",
+                   help="the simulated user's waypoint-advance rule (default reference: the "
+                        "authors' own; proximity: sa-qd's rule before issue 11)")
     p.add_argument("--trace", metavar="OUT.json", help="write the per-tick trace here")
     p.add_argument("--plot", metavar="OUT.png", help="draw the scenario figure here")
     p.add_argument("--transport", choices=("local", "ros"), default="local",
@@ -63,13 +66,15 @@ def run(args: argparse.Namespace) -> int:
 
         try:
             out = evaluate_over_ros(scenario, policy=args.policy,
-                                    options={"rate_hz": rate, "sim": args.sim},
+                                    options={"rate_hz": rate, "sim": args.sim,
+                                             "advance_rule": args.advance_rule},
                                     timeout_s=args.timeout)
         except (RuntimeError, TimeoutError) as exc:
             print(f"sa-qd evaluate: {exc}", file=sys.stderr)
             return 1
     else:
-        res = run_episode(scenario, args.policy, sim=args.sim, rate_hz=rate, trace=want_trace)
+        res = run_episode(scenario, args.policy, sim=args.sim, rate_hz=rate, trace=want_trace,
+                          advance_rule=args.advance_rule)
         out = res.to_dict()
         out["policy"] = args.policy
         out["wall_time"] = time.perf_counter() - t0

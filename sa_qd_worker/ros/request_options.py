@@ -12,6 +12,10 @@ compression        zstd        MCAP chunk compression of the bag: ``zstd`` or ``
 tick_timeout_s     5           lockstep: max wall time waiting for one tick's inputs [s]
 ready_timeout_s    10          max wall time waiting for the nodes' ready signals [s]
 policy             ""          same as the request's ``policy`` field (which wins)
+advance_rule       reference   the simulated user's waypoint-advance rule; a ROS worker
+                               runs only ``reference`` (the human node learns its scenario
+                               from ``EpisodeStart``, which has no field for the rule) and
+                               refuses ``proximity`` with that reason
 =================  ==========  =======================================================
 """
 
@@ -25,6 +29,7 @@ from typing import Any
 from sa_qd_assist.policies.registry import POLICY_NAMES
 from sa_qd_worker.ros.bag import COMPRESSIONS
 from sa_qd_worker.sim.episode import DEFAULT_RATE_HZ, SIM_MODES
+from sa_qd_worker.sim.human_model import ADVANCE_RULES, DEFAULT_ADVANCE_RULE
 
 __all__ = ["ASSIST_CHOICES", "EvaluationOptions", "parse_options", "resolve_policy"]
 
@@ -43,6 +48,7 @@ class EvaluationOptions:
     tick_timeout_s: float = 5.0
     ready_timeout_s: float = 10.0
     policy: str = ""
+    advance_rule: str = DEFAULT_ADVANCE_RULE
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict of every option."""
@@ -91,6 +97,15 @@ def parse_options(text: str) -> EvaluationOptions:
     if "compression" in d and d["compression"] not in COMPRESSIONS:
         raise ValueError(f"options_json.compression: expected one of {', '.join(COMPRESSIONS)}, "
                          f"got {d['compression']!r}")
+    if d.get("advance_rule") is None:
+        d.pop("advance_rule", None)
+    if "advance_rule" in d and d["advance_rule"] not in ADVANCE_RULES:
+        raise ValueError(f"options_json.advance_rule: expected one of {', '.join(ADVANCE_RULES)}, "
+                         f"got {d['advance_rule']!r}")
+    if d.get("advance_rule", DEFAULT_ADVANCE_RULE) != DEFAULT_ADVANCE_RULE:
+        raise ValueError(f"options_json.advance_rule: a ROS worker runs only {DEFAULT_ADVANCE_RULE!r} "
+                         "(EpisodeStart carries no advance rule to the human node); evaluate "
+                         f"{d['advance_rule']!r} in process")
     if "policy" in d and not isinstance(d["policy"], str):
         raise ValueError(f"options_json.policy: expected a string, got {d['policy']!r}")
     return EvaluationOptions(**d)

@@ -26,6 +26,7 @@ from sa_qd_assist.core import measures as measures_mod
 from sa_qd_assist.core.scenario import Scenario, build_scene
 from sa_qd_assist.core.scene import Scene
 from sa_qd_assist.policies.registry import make_policy
+from sa_qd_worker.sim.human_model import ADVANCE_RULES, DEFAULT_ADVANCE_RULE
 from sa_qd_worker.sim.rationality import rationality
 
 #: Default control rate [Hz] (see docs/rate.md for the measurement that chose it).
@@ -93,6 +94,8 @@ class EpisodeResult:
     final_belief: list[float]
     rate_hz: float
     sim: str
+    #: the simulated user's waypoint-advance rule that ran (``human_model.ADVANCE_RULES``)
+    advance_rule: str = DEFAULT_ADVANCE_RULE
     trace: dict[str, list] | None = field(default=None, repr=False)
 
     def to_dict(self) -> dict[str, Any]:
@@ -106,6 +109,7 @@ class EpisodeResult:
             "final_belief": list(self.final_belief),
             "rate_hz": self.rate_hz,
             "sim": self.sim,
+            "advance_rule": self.advance_rule,
         }
         return d
 
@@ -138,10 +142,15 @@ class Episode:
         arm: a :class:`sa_qd_worker.sim.arm.JacoArm`; reset here for this scenario.
         rate_hz: control rate [Hz], > 0; dt = 1 / rate_hz.
         trace: keep a per-tick trace (positions, commands, beliefs).
+        advance_rule: the simulated user's waypoint-advance rule, recorded in the result
+            (the caller builds the user with it; :data:`human_model.ADVANCE_RULES`).
     """
 
     def __init__(self, scenario: Scenario, *, arm: Any, rate_hz: float = DEFAULT_RATE_HZ,
-                 trace: bool = False) -> None:
+                 trace: bool = False, advance_rule: str = DEFAULT_ADVANCE_RULE) -> None:
+        if advance_rule not in ADVANCE_RULES:
+            raise ValueError(f"advance_rule: expected one of {', '.join(ADVANCE_RULES)}, got {advance_rule!r}")
+        self.advance_rule = advance_rule
         if not (isinstance(rate_hz, (int, float)) and math.isfinite(rate_hz) and 1.0 <= rate_hz <= 1000.0):
             raise ValueError(f"rate_hz: expected a number in [1, 1000] Hz, got {rate_hz!r}")
         self.scenario = scenario
@@ -279,7 +288,8 @@ class Episode:
             assessment=float(assessment), reached=self.reached, collided=self.collided,
             ticks=self.tick, outcome=self._outcome(), measures=measures,
             final_belief=belief, rate_hz=self.rate_hz,
-            sim=getattr(self.arm, "mode", "kinematic"), trace=self._trace,
+            sim=getattr(self.arm, "mode", "kinematic"), advance_rule=self.advance_rule,
+            trace=self._trace,
         )
 
 
@@ -319,7 +329,7 @@ def _loop_floats(ep: Episode, human: Any, policy: Any) -> None:
 
 def run_episode(scenario: Scenario, policy_name: str, *, sim: str = "kinematic",
                 rate_hz: float = DEFAULT_RATE_HZ, arm: Any = None, trace: bool = False,
-                human: Any = None) -> EpisodeResult:
+                human: Any = None, advance_rule: str = DEFAULT_ADVANCE_RULE) -> EpisodeResult:
     """Run one episode in this process (the in-process transport).
 
     Args:
@@ -327,13 +337,15 @@ def run_episode(scenario: Scenario, policy_name: str, *, sim: str = "kinematic",
         sim: 'kinematic' or 'dynamic' (ignored when ``arm`` is given).
         rate_hz: control rate [Hz]. arm: an existing arm to reuse. trace: keep a trace.
         human: an object with ``act(ee_pos) -> (6,)``; the simulated human by default.
+        advance_rule: the simulated human's waypoint-advance rule (ignored when ``human``
+            is given, except that it is recorded in the result).
     """
     from sa_qd_worker.sim.human_model import SimulatedHuman
 
     policy = make_policy(policy_name)
     ep = Episode(scenario, arm=arm if arm is not None else shared_arm(sim), rate_hz=rate_hz,
-                 trace=trace)
-    user = human if human is not None else SimulatedHuman(scenario, ep.scene)
+                 trace=trace, advance_rule=advance_rule)
+    user = human if human is not None else SimulatedHuman(scenario, ep.scene, advance_rule=advance_rule)
     policy.reset(ep.scene)
     if human is None and not trace and hasattr(ep.arm, "step_floats"):
         _loop_floats(ep, user, policy)
@@ -352,16 +364,19 @@ def run_episode(scenario: Scenario, policy_name: str, *, sim: str = "kinematic",
 def evaluate_scenario(scenario_dict: dict[str, Any], options: dict[str, Any] | None = None) -> dict[str, Any]:
     """Picklable entry point for process pools: scenario dict + options -> result dict.
 
-    Options: ``policy`` (default 'ho'), ``sim`` ('kinematic'), ``rate_hz`` (default rate).
+    Options: ``policy`` (default 'ho'), ``sim`` ('kinematic'), ``rate_hz`` (default rate),
+    ``advance_rule`` (the simulated user's, default 'reference'; see
+    :mod:`sa_qd_worker.sim.human_model`).
     Raises:
         ScenarioError / ValueError: bad scenario or options.
     """
     opts = dict(options or {})
-    unknown = set(opts) - {"policy", "sim", "rate_hz", "record"}
+    unknown = set(opts) - {"policy", "sim", "rate_hz", "record", "advance_rule"}
     if unknown:
-        raise ValueError(f"options: unknown key(s) {sorted(unknown)}; expected policy, sim, rate_hz")
+        raise ValueError(f"options: unknown key(s) {sorted(unknown)}; expected policy, sim, rate_hz, "
+                         "advance_rule")
     scenario = Scenario.from_dict(scenario_dict)
     rate = opts.get("rate_hz") or DEFAULT_RATE_HZ
     res = run_episode(scenario, opts.get("policy") or "ho", sim=opts.get("sim") or "kinematic",
-                      rate_hz=float(rate))
+                      rate_hz=float(rate), advance_rule=opts.get("advance_rule") or DEFAULT_ADVANCE_RULE)
     return res.to_dict()

@@ -19,26 +19,38 @@ waypoint, ``u_z = 0``, ``u`` clipped to norm 0.25, then ``* 0.2`` (user input sc
 at most 0.05 m/s. Rotation is zero. Output: (6,) twist ``[vx, vy, vz, wx, wy, wz]``
 [m/s, rad/s], base frame.
 
-Waypoint advance rule (before each command; see the prototype's pitfall: advancing only
-within 1 cm stalls, because near a waypoint the user's command is weaker than the
-robot's forward push and the end effector hovers past the waypoint): the current
-intermediate waypoint ``w_i`` is passed when
+Waypoint advance rules (``advance_rule``, :data:`ADVANCE_RULES`):
+
+``"reference"`` (the default): the rule of the authors' own code (icaros-usc/dsas,
+``ada_assistance_policy/AdaHandler.py``, the simulated-user branch of
+``old_execute_policy``, around line 358; its comment calls it the rule of the earlier
+work). The command of this tick is computed towards the current waypoint ``w_i`` first;
+then, unless ``w_i`` is the goal target, the index advances by one (at most one per tick)
+for the next tick when
+
+* the end effector has passed ``w_i`` in depth: ``w_i.X < ee.X`` (the reference tests its
+  world x, the depth axis; paper ``y``/depth is base ``+X`` here, :mod:`sa_qd_assist.core.frame`), or
+* the unscaled command (``10 * (w_i - ee)``, ``z = 0``, clipped at 0.25, before the 0.2
+  input scaling) has norm below :data:`REFERENCE_ADVANCE_SPEED` = 0.005, i.e. the end
+  effector is within 0.5 mm of ``w_i`` horizontally.
+
+``"proximity"``: the rule sa-qd used before issue 11, kept as a named option. Before each
+command the current intermediate waypoint ``w_i`` is passed when
 
 * the end effector is within 2 cm of it, horizontally (the user cannot command height,
   so a height gap never blocks the advance), or
 * the end effector is past it along the path: ``(ee - w_i) . s_i > 0``, with ``s_i`` the
   horizontal unit direction of the segment ``w_{i-1} -> w_i`` arriving at it, i.e. the
-  end effector has crossed the line through ``w_i`` perpendicular to that segment (for
-  an undisturbed straight path: "past the waypoint along the start-to-target direction").
+  end effector has crossed the line through ``w_i`` perpendicular to that segment.
+  A zero-length segment has no direction; then only the 2 cm rule applies.
 
-  The arriving segment, not the nominal path's direction, is used on purpose: a lateral
-  disturbance has a component along the nominal path whenever the path is not purely
-  in depth (goals near the corners), and with the nominal direction such a waypoint
-  could count as passed before the end effector ever went near it. A zero-length
-  segment has no direction; then only the 2 cm rule applies.
+  Measured (``scripts/outcome_classes.py``, random 2-goal scenarios, ``ho``): this rule
+  produces ``timeout-deadlock`` episodes that the reference rule does not produce on the
+  same scenarios, so those time-outs are the simulated user's, not the assistance's
+  (docs/results.md).
 
-Several waypoints may be passed in one call. The final goal target is never skipped:
-once it is current the user keeps steering towards it.
+With ``"proximity"`` several waypoints may be passed in one call. With either rule the
+final goal target is never skipped: once it is current the user keeps steering towards it.
 """
 
 from __future__ import annotations
@@ -54,9 +66,12 @@ from sa_qd_assist.policies import obstacle_path
 
 __all__ = [
     "ADVANCE_RADIUS",
+    "ADVANCE_RULES",
+    "DEFAULT_ADVANCE_RULE",
     "HUMAN_CLIP_NORM",
     "HUMAN_GAIN",
     "N_INTERMEDIATE",
+    "REFERENCE_ADVANCE_SPEED",
     "USER_TRANSLATION_SCALE",
     "SimulatedHuman",
     "select_target",
@@ -70,6 +85,11 @@ HUMAN_CLIP_NORM: float = 0.25
 USER_TRANSLATION_SCALE: float = 0.2
 #: Horizontal distance within which a waypoint counts as reached [m].
 ADVANCE_RADIUS: float = 0.02
+#: Reference rule: advance when the unscaled command's norm is below this.
+REFERENCE_ADVANCE_SPEED: float = 0.005
+#: The waypoint-advance rules (see the module doc); the first is the default.
+ADVANCE_RULES: tuple[str, ...] = ("reference", "proximity")
+DEFAULT_ADVANCE_RULE: str = ADVANCE_RULES[0]
 #: Number of intermediate (disturbed) waypoints.
 N_INTERMEDIATE: int = 5
 
@@ -101,11 +121,18 @@ class SimulatedHuman:
     Args:
         scenario: gives the human goal index and the 5 disturbances [m].
         scene: base-frame scene built from ``scenario`` (goal targets, obstacle).
+        advance_rule: one of :data:`ADVANCE_RULES` (default ``"reference"``).
     Raises:
-        ValueError: the scene's number of goals differs from the scenario's.
+        ValueError: the scene's number of goals differs from the scenario's, or an
+            unknown ``advance_rule``.
     """
 
-    def __init__(self, scenario: Scenario, scene: Scene) -> None:
+    def __init__(self, scenario: Scenario, scene: Scene, *,
+                 advance_rule: str = DEFAULT_ADVANCE_RULE) -> None:
+        if advance_rule not in ADVANCE_RULES:
+            raise ValueError(f"advance_rule: expected one of {', '.join(ADVANCE_RULES)}, "
+                             f"got {advance_rule!r}")
+        self.advance_rule = advance_rule
         if scene.n_goals != scenario.n_goals:
             raise ValueError(
                 f"scene: expected {scenario.n_goals} goals (the scenario's), got {scene.n_goals}"
@@ -184,7 +211,11 @@ class SimulatedHuman:
             self._index += 1
 
     def act(self, ee_pos: np.ndarray) -> np.ndarray:
-        """Advance the waypoint if due, then command a twist towards the current one.
+        """Command a twist towards the current waypoint, advancing it by the rule.
+
+        ``"proximity"``: advance first (possibly several waypoints), then command.
+        ``"reference"``: command towards the current waypoint, then advance by at most one
+        for the next tick (see the module doc).
 
         Args:
             ee_pos (np.ndarray): (3,) end-effector position [m], base frame.
@@ -205,7 +236,9 @@ class SimulatedHuman:
     def command(self, x: float, y: float) -> tuple[float, float, float, float, float, float]:
         """:meth:`act` for the end effector's horizontal position ``(x, y)`` [m], base frame,
         given as finite Python floats (not checked): the twist as a 6-tuple [m/s, rad/s]."""
-        self._advance(x, y)
+        reference = self.advance_rule == "reference"
+        if not reference:
+            self._advance(x, y)
         wx, wy, _ = self._wp[self._index]
         buf = self._buf
         cx, cy = HUMAN_GAIN * (wx - x), HUMAN_GAIN * (wy - y)
@@ -214,4 +247,8 @@ class SimulatedHuman:
         if norm > HUMAN_CLIP_NORM:
             k = HUMAN_CLIP_NORM / norm
             cx, cy = cx * k, cy * k
+            norm = HUMAN_CLIP_NORM
+        if reference and self._index < len(self._wp) - 1 and \
+                (wx < x or norm < REFERENCE_ADVANCE_SPEED):
+            self._index += 1
         return (USER_TRANSLATION_SCALE * cx, USER_TRANSLATION_SCALE * cy, 0.0, 0.0, 0.0, 0.0)

@@ -146,12 +146,15 @@ def test_parse_options():
     assert parse_options("") == EvaluationOptions()
     o = parse_options('{"rate_hz": 20, "sim": "dynamic", "record": false, "compression": "none"}')
     assert (o.rate_hz, o.sim, o.record, o.compression) == (20.0, "dynamic", False, "none")
+    assert parse_options('{"advance_rule": "reference"}').advance_rule == "reference"
     for text, match in [("[1]", "expected a JSON object"), ('{"x": 1}', r"unknown key\(s\) x"),
                         ('{"rate_hz": 0.5}', r"rate_hz: 0.5 outside \[1, 1000\]"),
                         ('{"rate_hz": true}', "rate_hz: expected a number"),
                         ('{"sim": "fast"}', "sim: expected one of"),
                         ('{"record": 1}', "record: expected true or false"),
                         ('{"tick_timeout_s": 0}', r"tick_timeout_s: 0 outside \(0, inf\]"),
+                        ('{"advance_rule": "near"}', "advance_rule: expected one of"),
+                        ('{"advance_rule": "proximity"}', "advance_rule: a ROS worker runs only"),
                         ("{", "invalid JSON")]:
         with pytest.raises(ValueError, match=match):
             parse_options(text)

@@ -79,3 +79,17 @@ def test_from_args_namespace_and_set(tmp_path):
         from_args({"set": ["map_elites.nope=1"]})
     with pytest.raises(ConfigError, match="key=value"):
         from_args({"set": ["n_init"]})
+
+
+def test_advance_rule_is_a_named_run_option_carried_to_the_worker():
+    from sa_qd_master.runs.config import ADVANCE_RULES
+    from sa_qd_master.runs.evaluator import EvalOptions
+    from sa_qd_worker.sim import human_model
+
+    assert ADVANCE_RULES == human_model.ADVANCE_RULES
+    assert RunConfig().advance_rule == "reference"
+    assert RunConfig(advance_rule="proximity").advance_rule == "proximity"
+    with pytest.raises(ConfigError, match=r"^advance_rule"):
+        RunConfig(advance_rule="near")
+    opts = EvalOptions(run_id="r", advance_rule="proximity").worker_options()
+    assert opts["advance_rule"] == "proximity"

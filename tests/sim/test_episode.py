@@ -26,11 +26,28 @@ def _sc(goals, human_goal=0, dist=(0, 0, 0, 0, 0), obstacle=None) -> Scenario:
 @pytest.mark.parametrize("policy", POLICY_NAMES)
 @pytest.mark.parametrize("human_goal", [0, 1], ids=["left", "right"])
 def test_optimal_human_reaches_separated_goals(policy, human_goal):
-    res = run_episode(_sc([[0.02, 0.15], [0.23, 0.15]], human_goal), policy)
+    # HO pushes the end effector past the waypoints in depth, so the reference user
+    # keeps moving; blending with two goals runs direct teleoperation below confidence 0.4,
+    # where the reference user creeps up to each waypoint (test below): the proximity user
+    rule = "reference" if policy.startswith("ho") else "proximity"
+    res = run_episode(_sc([[0.02, 0.15], [0.23, 0.15]], human_goal), policy, advance_rule=rule)
+    assert res.advance_rule == rule and res.to_dict()["advance_rule"] == rule
     assert res.reached and not res.collided, res
     assert res.outcome == "reached"
     assert res.assessment < TIME_LIMIT_S
     assert res.assessment == pytest.approx(res.ticks / res.rate_hz)
+
+
+def test_reference_user_alone_is_slow_under_low_confidence_blending():
+    """The reference user (authors' rule) advances only once past a waypoint in depth or
+    within 0.5 mm of it; with nothing pushing it past (timid blending at confidence < 0.4 is
+    direct teleoperation) it creeps up to each waypoint and times out, still on the right
+    goal: a time-out of the user model, not of the assistance (outcome not 'wrong goal')."""
+    sc = load_scenario(EXAMPLES / "separated.json")
+    ref = run_episode(sc, "blend-timid")
+    assert not ref.reached and ref.outcome in ("timeout-stall", "timeout")
+    assert ref.final_belief[sc.human_goal] > 0.5
+    assert run_episode(sc, "blend-timid", advance_rule="proximity").reached
 
 
 def test_column_formation_fails_for_ho_and_not_without_linear_term():
@@ -49,7 +66,7 @@ def test_noisy_human_drags_ho_to_the_wrong_goal():
     assert run_episode(straight, "ho").reached  # the layout alone is fine
     noisy = run_episode(sc, "ho")
     assert noisy.outcome == "timeout-wrong-goal"
-    assert noisy.final_belief[1] == pytest.approx(0.99)
+    assert noisy.final_belief[1] > 0.95
     assert run_episode(sc, "ho-nolinear").reached
 
 
@@ -124,3 +141,13 @@ def test_episode_rejects_bad_rate_and_misuse():
 def test_evaluate_scenario_rejects_unknown_options():
     with pytest.raises(ValueError, match="unknown key"):
         evaluate_scenario(_sc([[0.02, 0.15]]).to_dict(), {"speed": 3})
+
+
+def test_evaluate_scenario_runs_and_reports_the_advance_rule():
+    sc = load_scenario(EXAMPLES / "noisy-straight.json")
+    ref = evaluate_scenario(sc.to_dict(), {"policy": "blend-timid"})
+    old = evaluate_scenario(sc.to_dict(), {"policy": "blend-timid", "advance_rule": "proximity"})
+    assert (ref["advance_rule"], old["advance_rule"]) == ("reference", "proximity")
+    assert ref["outcome"] != old["outcome"]  # the rule changes the episode, visibly
+    with pytest.raises(ValueError, match="advance_rule"):
+        evaluate_scenario(sc.to_dict(), {"advance_rule": "near"})

@@ -12,6 +12,8 @@ from sa_qd_assist.core.scenario import Obstacle, Scenario, build_scene
 from sa_qd_assist.policies import obstacle_path
 from sa_qd_worker.sim.human_model import (
     ADVANCE_RADIUS,
+    ADVANCE_RULES,
+    REFERENCE_ADVANCE_SPEED,
     SimulatedHuman,
     select_target,
 )
@@ -20,10 +22,11 @@ ZIGZAG = (0.05, -0.05, 0.05, -0.05, 0.05)
 MIXED = (0.01, -0.03, 0.02, 0.05, -0.04)
 
 
-def _human(goals=((0.125, 0.2), (0.0, 0.0)), human_goal=0, disturbances=(0.0,) * 5, obstacle=None):
+def _human(goals=((0.125, 0.2), (0.0, 0.0)), human_goal=0, disturbances=(0.0,) * 5, obstacle=None,
+           advance_rule="reference"):
     sc = Scenario(goals=goals, human_goal=human_goal, disturbances=disturbances, obstacle=obstacle)
     scene = build_scene(sc)
-    return SimulatedHuman(sc, scene), sc, scene
+    return SimulatedHuman(sc, scene, advance_rule=advance_rule), sc, scene
 
 
 def _drive(human: SimulatedHuman, dt: float = 0.025, t_max: float = 20.0, tol: float = 0.01):
@@ -172,8 +175,64 @@ def test_act_bad_input():
 # ---------------------------------------------------------------- advance rule
 
 
-def test_advance_within_two_cm_horizontally():
+# --- the reference rule (default): command first, then advance by at most one
+
+
+def test_reference_rule_is_the_default_and_rules_are_named():
+    human, _, _ = _human()
+    assert human.advance_rule == "reference" == ADVANCE_RULES[0]
+    assert set(ADVANCE_RULES) == {"reference", "proximity"}
+    with pytest.raises(ValueError, match=r"advance_rule"):
+        _human(advance_rule="nearest")
+
+
+def test_reference_commands_towards_current_then_advances_when_past_in_depth():
     human, _, _ = _human(disturbances=ZIGZAG)
+    w1, w2 = human.waypoints[1], human.waypoints[2]
+    ee = w1 + np.array([0.001, 0.04, 0.0])  # 1 mm past w1 in depth (base X), 4 cm aside
+    twist = human.act(ee)
+    # this tick's command still points at w1 (back in X, towards w1 in Y) ...
+    u = np.clip(10.0 * (w1 - ee)[:2], -np.inf, np.inf)
+    u = u * min(1.0, 0.25 / np.linalg.norm(u)) * 0.2
+    np.testing.assert_allclose(twist[:2], u)
+    assert human.waypoint_index == 2  # ... and the next tick heads for w2
+    assert human.act(w2 - np.array([0.03, 0.0, 0.0]))[0] > 0.0
+
+
+def test_reference_advances_at_most_one_per_tick_and_not_when_near_but_behind():
+    human, _, _ = _human(goals=((0.125, 0.2),))
+    human.act(human.waypoints[-1] + np.array([0.05, 0.0, 0.0]))  # past every waypoint
+    assert human.waypoint_index == 2
+    human2, _, _ = _human(disturbances=ZIGZAG)
+    w1 = human2.waypoints[1]
+    human2.act(w1 - np.array([0.01, 0.0, 0.0]))  # 1 cm behind: the proximity rule would advance
+    assert human2.waypoint_index == 1
+
+
+def test_reference_advances_when_unscaled_command_is_tiny():
+    human, _, _ = _human(disturbances=ZIGZAG)
+    w1 = human.waypoints[1]
+    d = 0.9 * REFERENCE_ADVANCE_SPEED / 10.0  # unscaled command 10 * d < 0.005
+    human.act(w1 - np.array([d, 0.0, 0.0]))
+    assert human.waypoint_index == 2
+    human.reset()
+    human.act(w1 - np.array([2 * d, 0.0, 0.0]))  # unscaled 0.009: behind, not tiny
+    assert human.waypoint_index == 1
+
+
+def test_reference_never_past_goal():
+    human, _, _ = _human(goals=((0.125, 0.2),))
+    beyond = human.waypoints[-1] + np.array([0.05, 0.0, 0.0])
+    for _ in range(10):
+        twist = human.act(beyond)
+    assert human.waypoint_index == 6 and twist[0] < 0.0  # steers back to the goal target
+
+
+# --- the proximity rule (sa-qd's before issue 11)
+
+
+def test_advance_within_two_cm_horizontally():
+    human, _, _ = _human(disturbances=ZIGZAG, advance_rule="proximity")
     w1 = human.waypoints[1]
     human.act(w1 + np.array([0.0, 0.021, 0.0]))  # 2.1 cm aside: not yet
     assert human.waypoint_index == 1
@@ -185,14 +244,14 @@ def test_advance_within_two_cm_horizontally():
 
 def test_advance_when_past_the_waypoint_depth():
     # the prototype's stall: the robot holds the end effector ~2.7 cm past the waypoint
-    human, _, _ = _human(goals=((0.125, 0.2),))
+    human, _, _ = _human(goals=((0.125, 0.2),), advance_rule="proximity")
     w1 = human.waypoints[1]
     human.act(w1 + np.array([0.027, 0.0, 0.0]))  # base +X = along the straight path
     assert human.waypoint_index == 2
 
 
 def test_advance_several_but_never_past_goal():
-    human, _, _ = _human(goals=((0.125, 0.2),))
+    human, _, _ = _human(goals=((0.125, 0.2),), advance_rule="proximity")
     twist = human.act(human.waypoints[-1] + np.array([0.05, 0.0, 0.0]))  # beyond the goal target
     assert human.waypoint_index == 6
     np.testing.assert_allclose(human.current_target, human.waypoints[-1])
@@ -226,7 +285,10 @@ def test_deterministic():
     ids=["straight-far", "zigzag-near-corner", "mixed-far-corner", "three-goals-offset"],
 )
 def test_point_mass_driven_by_human_reaches_goal(goals, human_goal, disturbances):
-    human, _, _ = _human(goals=goals, human_goal=human_goal, disturbances=disturbances)
+    # the proximity rule: with the reference rule a user alone (no robot push) creeps up
+    # to each waypoint (it advances within 0.5 mm or once past in depth), ~2 s a waypoint
+    human, _, _ = _human(goals=goals, human_goal=human_goal, disturbances=disturbances,
+                         advance_rule="proximity")
     t, trace, indices = _drive(human)
     assert np.linalg.norm(trace[-1] - human.goal_target) < 0.01
     assert t < 15.0
