@@ -44,11 +44,11 @@ from sa_qd_master.search import registry, spaces
 from sa_qd_master.search.base import SearchBase
 
 __all__ = [
+    "ADVANCE_RULES",
     "ALGORITHMS",
     "POLICIES",
     "RANKERS",
     "SIMS",
-    "ADVANCE_RULES",
     "CMAESSettings",
     "ConfigError",
     "DispatchSettings",
