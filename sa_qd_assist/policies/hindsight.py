@@ -13,7 +13,9 @@ Per control tick, for every goal and each of its target poses:
   ``ROBOT_TRANSLATION_COST_MULTIPLIER`` (40) for translation and
   ``ROBOT_ROTATION_COST_MULTIPLIER`` (0.05) for rotation, scaled by ``d / 0.02`` inside 2 cm
   and ``theta / (pi/12)`` inside pi/12 (both measured after the user's action);
-* output: ``sum_g p(g) a_g / sum_g p(g) + user twist`` (+ the obstacle push, below).
+* output: ``sum_g p(g) a_g / sum_g p(g) + user twist`` (+ the obstacle push, below); with an
+  obstacle, within ``radius + path margin + ROBOT_ONLY_EXTRA`` (0.02) of its centre the
+  robot's action alone (no user twist, no push), as the reference.
 
 Obstacle-aware (``obstacle_aware=True`` and ``scene.obstacle_center`` is not None): ``d`` is the
 length of the shortest path around the sphere (:func:`obstacle_path.shortest_path_length`) and
@@ -56,6 +58,12 @@ if TYPE_CHECKING:  # pragma: no cover
 #: Default potential-field margin outside the obstacle sphere [m] and its top speed [m/s].
 OBSTACLE_MARGIN: float = 0.02
 OBSTACLE_PUSH_SPEED: float = 0.05
+#: Within ``radius + path margin + ROBOT_ONLY_EXTRA`` of the sphere's centre the user's twist is
+#: dropped and the robot's action alone moves the arm, with no push (the reference:
+#: ``AssistancePolicy.get_assisted_action``, icaros-usc/dsas AssistancePolicy.py ~166:
+#: ``dist <= obstacle_radius + obstacle_padding + 0.02``; the paper: "the robot's motion is
+#: determined only by the robot's policy").
+ROBOT_ONLY_EXTRA: float = 0.02
 
 
 Vec3 = tuple[float, float, float]
@@ -450,6 +458,13 @@ class HindsightPolicy:
             t3 += pg * a3
             t4 += pg * a4
             t5 += pg * a5
+        ev_ = self._evaluator
+        if ev_.use_obstacle:
+            c = ev_._center
+            dx, dy, dz = p[0] - c[0], p[1] - c[1], p[2] - c[2]
+            if math.sqrt(dx * dx + dy * dy + dz * dz) <= ev_._path_radius + ROBOT_ONLY_EXTRA:
+                return np.array([t0 / total, t1 / total, t2 / total,
+                                 t3 / total, t4 / total, t5 / total], dtype=np.float64)
         twist = [t0 / total + u[0], t1 / total + u[1], t2 / total + u[2],
                  t3 / total + u[3], t4 / total + u[4], t5 / total + u[5]]
         push = self._evaluator._push(p)

@@ -241,10 +241,11 @@ def test_obstacle_potential_field_push():
     np.testing.assert_allclose(ev.obstacle_push(c + 0.04 * out)[:3], 0.05 * out, atol=1e-12)
     np.testing.assert_allclose(ev.obstacle_push(c + 0.05 * out)[:3], 0.025 * out, atol=1e-12)
     np.testing.assert_array_equal(ev.obstacle_push(c + 0.07 * out), np.zeros(6))
-    # and it is part of the output twist
+    # but HO never adds it: within radius + 0.02 + 0.02 the robot's action alone moves the
+    # arm (the reference), and the push acts only within radius + 0.02
     ee = c + 0.04 * out
     tw = p.act(ee, EE_QUAT, np.zeros(6), DT)
-    np.testing.assert_allclose(tw, p.last_evaluation.actions[0] + [0, 0.05, 0, 0, 0, 0], atol=1e-12)
+    np.testing.assert_array_equal(tw, p.last_evaluation.actions[0])
 
 
 # ----------------------------------------------------------------------------- point-mass loops
@@ -273,3 +274,32 @@ def test_column_formation_fails_for_ho_not_for_nolinear():
     t_nl, _, belief_nl = _run(make_policy("ho-nolinear"), scene, 1)
     assert t_nl is not None and t_nl < 10.0
     assert belief_nl[1] > 0.5
+
+
+def test_ho_near_the_sphere_moves_by_the_robot_action_alone():
+    """Reference AssistancePolicy.py ~166: within radius + padding + 0.02 the user's twist is
+    dropped (and no push is added); outside it the user's twist is added."""
+    import numpy as np
+
+    from sa_qd_assist.core import frame
+    from sa_qd_assist.core.scenario import Obstacle, Scenario, build_scene
+    from sa_qd_assist.policies.hindsight import ROBOT_ONLY_EXTRA
+    from sa_qd_assist.policies.registry import make_policy
+
+    sc = Scenario(goals=((0.125, 0.15),), human_goal=0, disturbances=(0.0,) * 5,
+                  obstacle=Obstacle(0.125, 0.05, 0.03))
+    scene = build_scene(sc)
+    c = scene.obstacle_center
+    reach = scene.obstacle_radius + 0.02 + ROBOT_ONLY_EXTRA
+    quat = np.array(frame.EE_QUAT_XYZW)
+    for offset, near in ((reach - 0.005, True), (reach + 0.005, False)):
+        p = c + np.array([-offset, 0.0, 0.0])
+        pol = make_policy("ho")
+        pol.reset(scene)
+        user = np.array([0.0, 0.04, 0.0, 0.0, 0.0, 0.0])
+        tw = pol.act(p, quat, user, 0.025)
+        robot = pol.last_evaluation.actions[0]
+        if near:
+            np.testing.assert_array_equal(tw, robot)
+        else:
+            np.testing.assert_allclose(tw, robot + user, atol=1e-12)
