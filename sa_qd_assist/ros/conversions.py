@@ -57,7 +57,7 @@ BASE_FRAME = "base_link"
 #: (``EpisodeResult.to_dict()`` plus ``policy`` and ``wall_time``); ``measures`` are raw.
 RESULT_KEYS: tuple[str, ...] = (
     "assessment", "reached", "collided", "ticks", "outcome", "measures",
-    "final_belief", "rate_hz", "sim", "policy", "wall_time",
+    "final_belief", "rate_hz", "sim", "advance_rule", "policy", "wall_time",
 )
 
 
@@ -311,6 +311,7 @@ def result_msg(result: Mapping[str, Any] | None, *, ok: bool, error: str = "", r
         m.policy = str(result.get("policy", ""))
         m.sim = str(result.get("sim", ""))
         m.rate_hz = float(result.get("rate_hz", 0.0))
+        m.advance_rule = str(result.get("advance_rule", ""))
     return m
 
 
@@ -331,6 +332,7 @@ def result_dict_from_msg(m: Any) -> dict[str, Any]:
         "final_belief": [float(v) for v in m.final_belief],
         "rate_hz": float(m.rate_hz),
         "sim": str(m.sim),
+        "advance_rule": str(m.advance_rule),
         "policy": str(m.policy),
         "wall_time": float(m.wall_time),
         "bag_path": str(m.bag_path),

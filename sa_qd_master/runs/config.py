@@ -12,7 +12,7 @@ Layout (TOML): top-level run keys, then one table per concern::
     seed = 0
     policy = "ho"
     sim = "kinematic"
-    advance_rule = "reference"     # the simulated user's waypoint advance: reference | proximity
+    advance_rule = "reference-near"  # the simulated user's waypoint advance: reference-near | reference | proximity
     # rate_hz omitted = the worker's default
     checkpoint_every = 100         # evaluations between checkpoints
 
@@ -42,6 +42,7 @@ from typing import Any
 from sa_qd_assist.policies.registry import POLICY_NAMES
 from sa_qd_master.search import registry, spaces
 from sa_qd_master.search.base import SearchBase
+from sa_qd_worker.sim.human_model import ADVANCE_RULES, DEFAULT_ADVANCE_RULE
 
 __all__ = [
     "ADVANCE_RULES",
@@ -64,9 +65,6 @@ __all__ = [
 ALGORITHMS = registry.ALGORITHM_NAMES
 POLICIES = POLICY_NAMES
 SIMS = ("kinematic", "dynamic")
-#: The simulated user's waypoint-advance rules (= sa_qd_worker.sim.human_model.ADVANCE_RULES;
-#: the first, the authors' own rule, is the default).
-ADVANCE_RULES = ("reference", "proximity")
 RANKERS = ("imp", "2imp", "obj", "2obj", "rd", "2rd")
 RESTARTS = ("bipop", "ipop")
 
@@ -301,7 +299,7 @@ class RunConfig:
     policy: str = _f("ho", "str")
     rate_hz: float | None = _f(None, "float?")
     sim: str = _f("kinematic", "str")
-    advance_rule: str = _f("reference", "str")
+    advance_rule: str = _f(DEFAULT_ADVANCE_RULE, "str")
     checkpoint_every: int = _f(100, "int")
     map_elites: MapElitesSettings = field(default_factory=MapElitesSettings)
     cma_es: CMAESSettings = field(default_factory=CMAESSettings)

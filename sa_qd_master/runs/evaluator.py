@@ -15,6 +15,8 @@ from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
+from sa_qd_worker.sim.human_model import DEFAULT_ADVANCE_RULE
+
 __all__ = ["EvalOptions", "EvalOutcome", "Evaluator", "eval_seed"]
 
 
@@ -38,7 +40,7 @@ class EvalOptions:
     sim: str = "kinematic"
     rate_hz: float | None = None
     seed: int = 0
-    advance_rule: str = "reference"
+    advance_rule: str = DEFAULT_ADVANCE_RULE
 
     def to_dict(self) -> dict[str, Any]:
         """All fields as a plain dict."""

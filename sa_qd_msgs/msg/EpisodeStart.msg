@@ -5,3 +5,4 @@ uint64 episode             # same counter as Scene.episode
 Scenario scenario          # the scenario (paper frame) the simulated human follows
 float64 rate_hz            # control rate [Hz]
 bool lockstep              # true: one tick per assistance command (search); false: wall-clock pace (live)
+string advance_rule         # the simulated user's waypoint-advance rule (reference-near | reference | proximity)

@@ -16,3 +16,4 @@ float64 wall_time          # worker wall-clock time for the request [s]
 string policy              # assistance policy that ran (ho | ho-nolinear | blend-timid | blend-aggressive | external)
 string sim                 # kinematic | dynamic
 float64 rate_hz            # control rate [Hz]
+string advance_rule        # the simulated user's waypoint-advance rule that ran

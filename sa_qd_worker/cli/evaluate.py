@@ -11,6 +11,7 @@ import time
 from pathlib import Path
 
 from sa_qd_assist.policies.registry import POLICY_NAMES
+from sa_qd_worker.sim.human_model import ADVANCE_RULES, DEFAULT_ADVANCE_RULE
 
 POLICIES = POLICY_NAMES
 
@@ -21,9 +22,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--sim", choices=("kinematic", "dynamic"), default="kinematic",
                    help="kinematic (default, joint velocities integrated) or dynamic (full physics)")
     p.add_argument("--rate", type=float, default=None, metavar="HZ", help="control rate [Hz]")
-    p.add_argument("--advance-rule", choices=("reference", "proximity"), default="reference",
-                   help="the simulated user's waypoint-advance rule (default reference: the "
-                        "authors' own; proximity: sa-qd's rule before issue 11)")
+    p.add_argument("--advance-rule", choices=ADVANCE_RULES, default=DEFAULT_ADVANCE_RULE,
+                   help=f"the simulated user's waypoint-advance rule (default {DEFAULT_ADVANCE_RULE}: the "
+                        "authors' rule plus a 2 cm reach radius; reference: the authors' rule exactly; "
+                        "proximity: sa-qd's rule before issue 11)")
     p.add_argument("--trace", metavar="OUT.json", help="write the per-tick trace here")
     p.add_argument("--plot", metavar="OUT.png", help="draw the scenario figure here")
     p.add_argument("--transport", choices=("local", "ros"), default="local",

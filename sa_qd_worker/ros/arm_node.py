@@ -53,6 +53,7 @@ from sa_qd_assist.ros.ros_common import (
 from sa_qd_msgs.msg import Belief, EpisodeAck, EpisodeStart, Scene
 from sa_qd_worker.ros.bag import joint_state_cdr, msgtype_name
 from sa_qd_worker.sim.episode import DEFAULT_RATE_HZ, SIM_MODES, Episode, shared_arm
+from sa_qd_worker.sim.human_model import DEFAULT_ADVANCE_RULE
 from sa_qd_worker.sim.lockstep import TickInputs
 
 __all__ = ["ArmNode", "EpisodeConfig", "main"]
@@ -87,7 +88,8 @@ class EpisodeConfig:
     def __init__(self, *, rate_hz: float = DEFAULT_RATE_HZ, lockstep: bool = True,
                  sim: str | None = None,
                  wait_human: bool = True, wait_assist: bool = True, need_belief: bool = True,
-                 tick_timeout_s: float = 5.0, ready_timeout_s: float = 10.0) -> None:
+                 tick_timeout_s: float = 5.0, ready_timeout_s: float = 10.0,
+                 advance_rule: str = DEFAULT_ADVANCE_RULE) -> None:
         for name, v in (("tick_timeout_s", tick_timeout_s), ("ready_timeout_s", ready_timeout_s)):
             if not (isinstance(v, (int, float)) and v > 0):
                 raise ValueError(f"{name}: expected a number > 0 [s], got {v!r}")
@@ -101,6 +103,7 @@ class EpisodeConfig:
         self.need_belief = bool(need_belief)
         self.tick_timeout_s = float(tick_timeout_s)
         self.ready_timeout_s = float(ready_timeout_s)
+        self.advance_rule = str(advance_rule)
 
 
 class ArmNode(Node):
@@ -186,7 +189,7 @@ class ArmNode(Node):
         if self.busy:
             raise RuntimeError("start_episode() while an episode is running")
         arm = self.arm if config.sim in (None, self.sim) else shared_arm(config.sim)
-        self._ep = Episode(scenario, arm=arm, rate_hz=config.rate_hz)
+        self._ep = Episode(scenario, arm=arm, rate_hz=config.rate_hz, advance_rule=config.advance_rule)
         self._cfg = config
         self._inputs = TickInputs(lockstep=config.lockstep,
                                   need_user=config.wait_human and config.lockstep,
@@ -233,6 +236,7 @@ class ArmNode(Node):
         start.scenario = cv.scenario_msg(self._scenario)
         start.rate_hz = config.rate_hz
         start.lockstep = config.lockstep
+        start.advance_rule = config.advance_rule
         self._publish("episode_start", start)
         self._publish("scene", cv.scene_msg(self._ep.scene, episode=self._episode_id, dt=self._ep.dt,
                                             frame_id=self.frame_id))

@@ -28,7 +28,7 @@ from sa_qd_assist.ros.ros_common import (
     watch_parent,
 )
 from sa_qd_msgs.msg import EpisodeAck, EpisodeStart
-from sa_qd_worker.sim.human_model import SimulatedHuman
+from sa_qd_worker.sim.human_model import DEFAULT_ADVANCE_RULE, SimulatedHuman
 
 __all__ = ["HumanNode", "main"]
 
@@ -51,7 +51,8 @@ class HumanNode(Node):
             return
         try:
             scenario = Scenario.from_dict(cv.scenario_dict_from_msg(msg.scenario))
-            self._human = SimulatedHuman(scenario, build_scene(scenario))
+            self._human = SimulatedHuman(scenario, build_scene(scenario),
+                                         advance_rule=msg.advance_rule or DEFAULT_ADVANCE_RULE)
         except (ScenarioError, ValueError) as exc:
             self.get_logger().error(f"episode {msg.episode}: invalid scenario: {exc}")
             self._human = None

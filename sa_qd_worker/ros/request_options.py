@@ -12,10 +12,8 @@ compression        zstd        MCAP chunk compression of the bag: ``zstd`` or ``
 tick_timeout_s     5           lockstep: max wall time waiting for one tick's inputs [s]
 ready_timeout_s    10          max wall time waiting for the nodes' ready signals [s]
 policy             ""          same as the request's ``policy`` field (which wins)
-advance_rule       reference   the simulated user's waypoint-advance rule; a ROS worker
-                               runs only ``reference`` (the human node learns its scenario
-                               from ``EpisodeStart``, which has no field for the rule) and
-                               refuses ``proximity`` with that reason
+advance_rule       reference-near  the simulated user's waypoint-advance rule (sent to the human
+                               node in ``EpisodeStart``)
 =================  ==========  =======================================================
 """
 
@@ -102,10 +100,6 @@ def parse_options(text: str) -> EvaluationOptions:
     if "advance_rule" in d and d["advance_rule"] not in ADVANCE_RULES:
         raise ValueError(f"options_json.advance_rule: expected one of {', '.join(ADVANCE_RULES)}, "
                          f"got {d['advance_rule']!r}")
-    if d.get("advance_rule", DEFAULT_ADVANCE_RULE) != DEFAULT_ADVANCE_RULE:
-        raise ValueError(f"options_json.advance_rule: a ROS worker runs only {DEFAULT_ADVANCE_RULE!r} "
-                         "(EpisodeStart carries no advance rule to the human node); evaluate "
-                         f"{d['advance_rule']!r} in process")
     if "policy" in d and not isinstance(d["policy"], str):
         raise ValueError(f"options_json.policy: expected a string, got {d['policy']!r}")
     return EvaluationOptions(**d)

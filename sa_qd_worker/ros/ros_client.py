@@ -16,8 +16,6 @@ import time
 from collections.abc import Mapping
 from typing import Any
 
-from sa_qd_worker.sim.human_model import DEFAULT_ADVANCE_RULE
-
 __all__ = ["SERVICE_TYPE", "WorkerClient", "discover_workers", "evaluate_over_ros", "make_request"]
 
 SERVICE_TYPE = "sa_qd_msgs/srv/EvaluateScenario"
@@ -136,11 +134,7 @@ class WorkerClient:
         res = self.call(req, timeout_s=timeout_s).result
         if not res.ok:
             raise RuntimeError(f"worker {res.worker_id or self.worker_id}: {res.error}")
-        out = cv.result_dict_from_msg(res)
-        # EvaluationResult has no field for it; a worker accepts only the default rule
-        # (request_options), so an accepted request ran with it.
-        out["advance_rule"] = DEFAULT_ADVANCE_RULE
-        return out
+        return cv.result_dict_from_msg(res)
 
     def close(self) -> None:
         """Destroy the node and shut the private context down."""

@@ -21,7 +21,19 @@ at most 0.05 m/s. Rotation is zero. Output: (6,) twist ``[vx, vy, vz, wx, wy, wz
 
 Waypoint advance rules (``advance_rule``, :data:`ADVANCE_RULES`):
 
-``"reference"`` (the default): the rule of the authors' own code (icaros-usc/dsas,
+``"reference-near"`` (the default): the reference rule below, and a waypoint also counts as
+reached once the end effector is within :data:`ADVANCE_RADIUS` (2 cm) of it horizontally
+(the unscaled command falls below ``HUMAN_GAIN * ADVANCE_RADIUS``). Why not the exact
+reference: its user creeps up to each waypoint when nothing pushes the end effector past it
+in depth (the proportional command decays as ``exp(-2 t)`` and it waits for 0.5 mm), so under
+direct teleoperation, e.g. blending below confidence 0.4, it times out on its own: measured
+(``scripts/outcome_classes.py``, 300 random 2-goal scenarios, seed 0) ``blend-timid`` reaches
+55 / times out without a wrong-goal belief 135 with ``"reference"``, 233 / 0 with
+``"reference-near"``; with ``ho`` 235 / 0 and 264 / 0, and no deadlock with either (the old
+``"proximity"`` rule: 42). The authors' code only ran blending with one goal, where its
+confidence is 1 and the robot always pushes.
+
+``"reference"``: exactly the rule of the authors' own code (icaros-usc/dsas,
 ``ada_assistance_policy/AdaHandler.py``, the simulated-user branch of
 ``old_execute_policy``, around line 358; its comment calls it the rule of the earlier
 work). The command of this tick is computed towards the current waypoint ``w_i`` first;
@@ -88,7 +100,7 @@ ADVANCE_RADIUS: float = 0.02
 #: Reference rule: advance when the unscaled command's norm is below this.
 REFERENCE_ADVANCE_SPEED: float = 0.005
 #: The waypoint-advance rules (see the module doc); the first is the default.
-ADVANCE_RULES: tuple[str, ...] = ("reference", "proximity")
+ADVANCE_RULES: tuple[str, ...] = ("reference-near", "reference", "proximity")
 DEFAULT_ADVANCE_RULE: str = ADVANCE_RULES[0]
 #: Number of intermediate (disturbed) waypoints.
 N_INTERMEDIATE: int = 5
@@ -133,6 +145,10 @@ class SimulatedHuman:
             raise ValueError(f"advance_rule: expected one of {', '.join(ADVANCE_RULES)}, "
                              f"got {advance_rule!r}")
         self.advance_rule = advance_rule
+        # "reference-near": the reference rule, and a waypoint within ADVANCE_RADIUS counts as
+        # reached (the unscaled command is HUMAN_GAIN * distance below the clip)
+        self._advance_speed = (HUMAN_GAIN * ADVANCE_RADIUS if advance_rule == "reference-near"
+                               else REFERENCE_ADVANCE_SPEED)
         if scene.n_goals != scenario.n_goals:
             raise ValueError(
                 f"scene: expected {scenario.n_goals} goals (the scenario's), got {scene.n_goals}"
@@ -236,7 +252,7 @@ class SimulatedHuman:
     def command(self, x: float, y: float) -> tuple[float, float, float, float, float, float]:
         """:meth:`act` for the end effector's horizontal position ``(x, y)`` [m], base frame,
         given as finite Python floats (not checked): the twist as a 6-tuple [m/s, rad/s]."""
-        reference = self.advance_rule == "reference"
+        reference = self.advance_rule != "proximity"
         if not reference:
             self._advance(x, y)
         wx, wy, _ = self._wp[self._index]
@@ -249,6 +265,6 @@ class SimulatedHuman:
             cx, cy = cx * k, cy * k
             norm = HUMAN_CLIP_NORM
         if reference and self._index < len(self._wp) - 1 and \
-                (wx < x or norm < REFERENCE_ADVANCE_SPEED):
+                (wx < x or norm < self._advance_speed):
             self._index += 1
         return (USER_TRANSLATION_SCALE * cx, USER_TRANSLATION_SCALE * cy, 0.0, 0.0, 0.0, 0.0)

@@ -154,7 +154,6 @@ def test_parse_options():
                         ('{"record": 1}', "record: expected true or false"),
                         ('{"tick_timeout_s": 0}', r"tick_timeout_s: 0 outside \(0, inf\]"),
                         ('{"advance_rule": "near"}', "advance_rule: expected one of"),
-                        ('{"advance_rule": "proximity"}', "advance_rule: a ROS worker runs only"),
                         ("{", "invalid JSON")]:
         with pytest.raises(ValueError, match=match):
             parse_options(text)

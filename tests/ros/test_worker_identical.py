@@ -4,9 +4,10 @@ from __future__ import annotations
 
 import pytest
 
+from sa_qd_assist.policies.registry import POLICY_NAMES as POLICIES
+from sa_qd_worker.sim.human_model import ADVANCE_RULES
 from tests.ros.conftest import SCENARIOS
 
-POLICIES = ["ho", "ho-nolinear", "blend-timid", "blend-aggressive"]
 pytestmark = pytest.mark.ros
 
 
@@ -27,6 +28,13 @@ def test_ros_matches_in_process_every_policy(start_worker):
                 ref = evaluate_scenario(scenario, {"policy": policy})
                 assert _compare(ros, ref) == {}, f"{policy} / {name}"
                 assert ros["policy"] == policy and ros["worker_id"] == "w1"
+        for rule in ADVANCE_RULES:  # the rule reaches the human node through EpisodeStart
+            for policy in ("ho", "blend-timid"):
+                ros = client.evaluate(SCENARIOS["two_goals"], policy=policy,
+                                      options={"record": False, "advance_rule": rule}, timeout_s=60)
+                ref = evaluate_scenario(SCENARIOS["two_goals"], {"policy": policy, "advance_rule": rule})
+                assert _compare(ros, ref) == {}, f"{policy} / {rule}"
+                assert ros["advance_rule"] == rule
 
 
 def test_ros_matches_in_process_separate_processes(start_worker):

@@ -87,7 +87,7 @@ def test_advance_rule_is_a_named_run_option_carried_to_the_worker():
     from sa_qd_worker.sim import human_model
 
     assert ADVANCE_RULES == human_model.ADVANCE_RULES
-    assert RunConfig().advance_rule == "reference"
+    assert RunConfig().advance_rule == "reference-near"
     assert RunConfig(advance_rule="proximity").advance_rule == "proximity"
     with pytest.raises(ConfigError, match=r"^advance_rule"):
         RunConfig(advance_rule="near")

@@ -26,27 +26,26 @@ def _sc(goals, human_goal=0, dist=(0, 0, 0, 0, 0), obstacle=None) -> Scenario:
 @pytest.mark.parametrize("policy", POLICY_NAMES)
 @pytest.mark.parametrize("human_goal", [0, 1], ids=["left", "right"])
 def test_optimal_human_reaches_separated_goals(policy, human_goal):
-    # HO pushes the end effector past the waypoints in depth, so the reference user
-    # keeps moving; blending with two goals runs direct teleoperation below confidence 0.4,
-    # where the reference user creeps up to each waypoint (test below): the proximity user
-    rule = "reference" if policy.startswith("ho") else "proximity"
-    res = run_episode(_sc([[0.02, 0.15], [0.23, 0.15]], human_goal), policy, advance_rule=rule)
-    assert res.advance_rule == rule and res.to_dict()["advance_rule"] == rule
+    # the default user (reference-near): HO and blending alike
+    res = run_episode(_sc([[0.02, 0.15], [0.23, 0.15]], human_goal), policy)
+    assert res.advance_rule == "reference-near" == res.to_dict()["advance_rule"]
     assert res.reached and not res.collided, res
     assert res.outcome == "reached"
     assert res.assessment < TIME_LIMIT_S
     assert res.assessment == pytest.approx(res.ticks / res.rate_hz)
 
 
-def test_reference_user_alone_is_slow_under_low_confidence_blending():
-    """The reference user (authors' rule) advances only once past a waypoint in depth or
-    within 0.5 mm of it; with nothing pushing it past (timid blending at confidence < 0.4 is
-    direct teleoperation) it creeps up to each waypoint and times out, still on the right
-    goal: a time-out of the user model, not of the assistance (outcome not 'wrong goal')."""
+def test_exact_reference_user_creeps_under_low_confidence_blending_the_default_does_not():
+    """The exact reference user (authors' rule) advances only once past a waypoint in depth
+    or within 0.5 mm of it; with nothing pushing it past (timid blending at confidence < 0.4
+    is direct teleoperation) it creeps up to each waypoint and times out, still on the right
+    goal: a time-out of the user model, not of the assistance. The default rule
+    (reference-near: also within 2 cm) reaches the goal, as the old proximity rule did."""
     sc = load_scenario(EXAMPLES / "separated.json")
-    ref = run_episode(sc, "blend-timid")
+    ref = run_episode(sc, "blend-timid", advance_rule="reference")
     assert not ref.reached and ref.outcome in ("timeout-stall", "timeout")
     assert ref.final_belief[sc.human_goal] > 0.5
+    assert run_episode(sc, "blend-timid").reached
     assert run_episode(sc, "blend-timid", advance_rule="proximity").reached
 
 
@@ -145,9 +144,35 @@ def test_evaluate_scenario_rejects_unknown_options():
 
 def test_evaluate_scenario_runs_and_reports_the_advance_rule():
     sc = load_scenario(EXAMPLES / "noisy-straight.json")
-    ref = evaluate_scenario(sc.to_dict(), {"policy": "blend-timid"})
+    ref = evaluate_scenario(sc.to_dict(), {"policy": "blend-timid", "advance_rule": "reference"})
     old = evaluate_scenario(sc.to_dict(), {"policy": "blend-timid", "advance_rule": "proximity"})
     assert (ref["advance_rule"], old["advance_rule"]) == ("reference", "proximity")
+    assert evaluate_scenario(sc.to_dict(), {"policy": "blend-timid"})["advance_rule"] == "reference-near"
     assert ref["outcome"] != old["outcome"]  # the rule changes the episode, visibly
     with pytest.raises(ValueError, match="advance_rule"):
         evaluate_scenario(sc.to_dict(), {"advance_rule": "near"})
+
+
+#: Three of the 41 random 2-goal scenarios (scripts/outcome_classes.py, seed 0) that end in a
+#: deadlock time-out under the old proximity rule with ho, and reach the goal under both the
+#: default and the exact reference rule.
+OLD_RULE_DEADLOCKS = [
+    {"goals": [[0.0749279726343462, 0.08453744423953169], [0.007079917786365741, 0.02485665529991279]],
+     "disturbances": [0.017062441469363032, 0.014718951157425011, 0.011538511148125388,
+                      -0.011632244573811658, 0.04972099357892111]},
+    {"goals": [[0.12435567387190474, 0.10586243203935408], [0.19644642517845187, 0.08293116987113416]],
+     "disturbances": [0.023448357178872933, 0.02111428779897498, 0.04320596866133783,
+                      -0.038506736671909486, 0.02290151170763094]},
+    {"goals": [[0.1631536440841596, 0.05476981971991144], [0.17566301766494657, 0.18876028538841816]],
+     "disturbances": [-0.037318289773875225, 0.03647782954007742, -0.04405358483996616,
+                      -0.011922949168911054, -0.007022593882142339]},
+]
+
+
+@pytest.mark.parametrize("spec", OLD_RULE_DEADLOCKS, ids=["a", "b", "c"])
+def test_old_rule_deadlocks_reach_the_goal_with_the_reference_rules(spec):
+    sc = Scenario.from_dict({**spec, "human_goal": 0, "obstacle": None})
+    assert run_episode(sc, "ho", advance_rule="proximity").outcome == "timeout-deadlock"
+    for rule in ("reference-near", "reference"):
+        res = run_episode(sc, "ho", advance_rule=rule)
+        assert res.reached and res.outcome == "reached", rule

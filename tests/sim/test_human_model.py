@@ -178,10 +178,10 @@ def test_act_bad_input():
 # --- the reference rule (default): command first, then advance by at most one
 
 
-def test_reference_rule_is_the_default_and_rules_are_named():
-    human, _, _ = _human()
-    assert human.advance_rule == "reference" == ADVANCE_RULES[0]
-    assert set(ADVANCE_RULES) == {"reference", "proximity"}
+def test_rules_are_named_and_the_default_is_reference_near():
+    _, sc, scene = _human()
+    assert SimulatedHuman(sc, scene).advance_rule == "reference-near" == ADVANCE_RULES[0]
+    assert set(ADVANCE_RULES) == {"reference-near", "reference", "proximity"}
     with pytest.raises(ValueError, match=r"advance_rule"):
         _human(advance_rule="nearest")
 
@@ -206,6 +206,16 @@ def test_reference_advances_at_most_one_per_tick_and_not_when_near_but_behind():
     human2, _, _ = _human(disturbances=ZIGZAG)
     w1 = human2.waypoints[1]
     human2.act(w1 - np.array([0.01, 0.0, 0.0]))  # 1 cm behind: the proximity rule would advance
+    assert human2.waypoint_index == 1
+
+
+def test_reference_near_also_advances_within_two_cm_after_commanding():
+    human, _, _ = _human(disturbances=ZIGZAG, advance_rule="reference-near")
+    w1 = human.waypoints[1]
+    twist = human.act(w1 - np.array([0.019, 0.0, 0.0]))  # 1.9 cm behind, in line
+    assert twist[0] > 0.0 and human.waypoint_index == 2  # commanded towards w1, then advanced
+    human2, _, _ = _human(disturbances=ZIGZAG, advance_rule="reference-near")
+    human2.act(human2.waypoints[1] - np.array([0.021, 0.0, 0.0]))  # 2.1 cm behind: not yet
     assert human2.waypoint_index == 1
 
 
