@@ -6,13 +6,16 @@
 # Run directories (logs, checkpoints, bags) go to runs/paper (not committed); the summaries
 # (config.toml, progress.csv, archive.csv, elites.csv) to results/paper-budget/, committed.
 # Killed at any point, the next call resumes the unfinished trial (sa-qd experiment resumes)
-# and skips the finished ones. Usage: scripts/paper_budget.sh [--no-commit]
+# and skips the finished ones. Usage: [PARTS="table1 obstacle"] [SUMMARY_REPO=DIR] scripts/paper_budget.sh [--no-commit]
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$ROOT"
 SAQD="$ROOT/.venv/bin/sa-qd"
 RUNS="${PAPER_RUNS:-runs/paper}"
-SUMMARY=results/paper-budget
+# Summaries go into the checkout SUMMARY_REPO (default: this one), e.g. the main checkout while
+# the runs execute a frozen copy of the code.
+SUMMARY_REPO="${SUMMARY_REPO:-$ROOT}"
+SUMMARY="$SUMMARY_REPO/results/paper-budget"
 COMMIT=1
 [ "${1:-}" = "--no-commit" ] && COMMIT=0
 PROCS="${PROCS:-2}"
@@ -25,7 +28,7 @@ export_trial() {  # export_trial EXPERIMENT_DIR RELATIVE_TRIAL_DIR
   cp "$src/config.toml" "$src/progress.csv" "$src/archive.csv" "$src/elites.csv" "$dst/"
   if [ "$COMMIT" = 1 ]; then
     for _ in 1 2 3 4 5; do
-      git add "$dst" && git commit -q -m "paper budget: $(basename "$1") $2 finished (summary)" -- "$dst" && break
+      git -C "$SUMMARY_REPO" add "$dst" && git -C "$SUMMARY_REPO" commit -q -m "paper budget: $(basename "$1") $2 finished (summary)" -- "$dst" && break
       sleep 2  # another git process holds the index lock
     done
   fi
@@ -40,13 +43,14 @@ run_cell() {  # run_cell EXPERIMENT OUT TRIAL ARGS...
   done
 }
 
+PARTS="${PARTS:-table1 obstacle}"  # which experiments, in order
+case " $PARTS " in *" table1 "*)
 for trial in 0 1 2 3 4; do
   run_cell table1 "$RUNS/table1" "$trial" --evaluations 10000 --algorithms map-elites cma-es random
   if [ "$trial" -lt 3 ]; then
     run_cell table1 "$RUNS/table1" "$trial" --evaluations 10000 --algorithms cma-me cma-mae
   fi
-  if [ "$trial" = 0 ]; then
-    run_cell obstacle "$RUNS/obstacle" 0 --evaluations 20000
-  fi
-done
+done ;;
+esac
+case " $PARTS " in *" obstacle "*) run_cell obstacle "$RUNS/obstacle" 0 --evaluations 20000 ;; esac
 echo "[paper_budget] all trials finished; summaries in $SUMMARY"
