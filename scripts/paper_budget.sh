@@ -10,7 +10,7 @@
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$ROOT"
-SAQD="$ROOT/.venv/bin/sa-qd"
+SAQD="${SAQD:-$ROOT/.venv/bin/sa-qd}"
 RUNS="${PAPER_RUNS:-runs/paper}"
 # Summaries go into the checkout SUMMARY_REPO (default: this one), e.g. the main checkout while
 # the runs execute a frozen copy of the code.
