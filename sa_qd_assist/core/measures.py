@@ -8,16 +8,15 @@ name                        range           bins   definition
 goal_distance (BC1)         [0, 0.32]       25     ``|g_H - g_N|``, g_N the nearest other goal
 human_variation (BC2)       [0, 0.112]      100    ``sqrt(sum_i d_i^2)`` (max sqrt(5) * 0.05)
 rationality (BC3)           [0, 1000]       101    MAP beta; grid 0, 10, ..., 1000
-objects_x_distance          [0, 0.25]       25     ``|g_H.x - obstacle.x|`` (obstacle study)
+objects_x_distance          [0, 0.2]        10     ``|g_H.x - obstacle.x|`` (obstacle study)
 collision                   [0, 1]          2      1 if the end effector hit the obstacle
 ==========================  ==============  =====  =========================================
 
 ``objects_x_distance`` is computed by :func:`objects_lateral_distance` (the measure name is
-the one the search spaces and the episode use). The paper gives no range for it; we use
-[0, 0.25], the width of the goal region, in 1 cm bins: the informative gaps are those below
-the sphere radius (<= 0.1 m), where the straight path runs into the obstacle. Larger gaps
-(the obstacle's x reaches [-0.1, 0.35]) go to the last cell through :func:`clip_measures`,
-which reports the clipping.
+the one the search spaces and the episode use). The paper gives no range for it; the
+authors' ``BC_obstacle_new.tml`` uses [0, 0.2] in 10 bins (2 cm), which we follow, so the
+paper's coverage (of 10 x 100 = 1,000 cells per collision layer) compares. Larger gaps (the
+obstacle's x reaches [-0.1, 0.35]) go to the last cell when the run's space clips them.
 
 With 101 uniform bins over [0, 1000] each rationality grid value 10 k falls in bin k
 (``floor(10 k * 101 / 1000) = k`` for k <= 99, and 1000 sits on the upper edge).
@@ -86,7 +85,7 @@ MEASURE_SPECS: dict[str, MeasureSpec] = {
         MeasureSpec("goal_distance", 0.0, 0.32, 25),
         MeasureSpec("human_variation", 0.0, 0.112, 100),
         MeasureSpec("rationality", 0.0, 1000.0, 101),
-        MeasureSpec("objects_x_distance", 0.0, 0.25, 25),
+        MeasureSpec("objects_x_distance", 0.0, 0.2, 10),
         MeasureSpec("collision", 0.0, 1.0, 2),
     )
 }

@@ -1,4 +1,19 @@
-"""Linear policy blending (Dragan & Srinivasa) as the paper ran it.
+"""Linear policy blending (Dragan & Srinivasa), as the authors' code ran it and as the paper's text reads.
+
+Two semantics (``semantics``, :data:`BLEND_SEMANTICS`):
+
+``"reference"`` (default; the authors' ``AdaAssistancePolicy.get_blend_action``): below the
+confidence threshold (top - second probability <= 0.4; always above it with one goal) the
+user's twist alone; else the hindsight-optimization command of the most probable goal
+(its robot action plus the user's twist, or the robot action alone within the sphere's
+robot-only zone) with only its x-y part blended: ``xy = alpha * ho_xy + (1 - alpha) * user_xy``,
+the rest as hindsight optimization. Timid ``alpha = 1.5 * (conf - 0.4)`` up to 0.8, then 0.6;
+aggressive: the hindsight command as it is. With the obstacle policy of the reference
+(the lateral repair point, :mod:`~sa_qd_assist.policies.obstacle_detour`), so the user and
+the robot may go round the sphere on opposite sides.
+
+``"paper-text"`` (sa-qd's reading of the paper's text before issue 11, the policy
+``blend-timid-paper``):
 
 The belief comes from the same goal predictor updates as hindsight optimization (same Q and
 V, from the user's twist). The robot's autonomous command is the hindsight-style per-goal
@@ -24,7 +39,9 @@ from sa_qd_assist.policies import costs, obstacle_path
 from sa_qd_assist.policies.goal_predictor import MAX_PROB_ANY_GOAL, GoalPredictor
 from sa_qd_assist.policies.hindsight import (
     OBSTACLE_MARGIN,
+    OBSTACLE_MODELS,
     OBSTACLE_PUSH_SPEED,
+    ROBOT_ONLY_EXTRA,
     GoalEvaluator,
     Quat,
     RawEvaluation,
@@ -39,6 +56,8 @@ if TYPE_CHECKING:  # pragma: no cover
     from sa_qd_assist.core.scene import Scene
 
 BLEND_MODES: tuple[str, ...] = ("timid", "aggressive")
+#: Blending semantics (see the module doc); the first is the default.
+BLEND_SEMANTICS: tuple[str, ...] = ("reference", "paper-text")
 #: Confidence from which the robot gets a share [-].
 CONFIDENCE_THRESHOLD: float = 0.4
 #: Timid slope [1/confidence] and cap.
@@ -104,11 +123,20 @@ class BlendingPolicy:
         obstacle_margin: float = OBSTACLE_MARGIN,
         obstacle_push_speed: float = OBSTACLE_PUSH_SPEED,
         path_margin: float = obstacle_path.DEFAULT_MARGIN,
+        obstacle_model: str = "reference",
+        semantics: str = "reference",
         name: str | None = None,
     ) -> None:
         if mode not in BLEND_MODES:
             raise ValueError(f"mode: expected one of {BLEND_MODES}, got {mode!r}")
         check_policy_params(action_apply_time, obstacle_margin, obstacle_push_speed, path_margin)
+        if obstacle_model not in OBSTACLE_MODELS:
+            raise ValueError(f"obstacle_model: expected one of {', '.join(OBSTACLE_MODELS)}, "
+                             f"got {obstacle_model!r}")
+        self.obstacle_model = obstacle_model
+        if semantics not in BLEND_SEMANTICS:
+            raise ValueError(f"semantics: expected one of {', '.join(BLEND_SEMANTICS)}, got {semantics!r}")
+        self.semantics = semantics
         self.path_margin = float(path_margin)
         self.mode = mode
         self.linear = bool(linear)
@@ -134,6 +162,7 @@ class BlendingPolicy:
             obstacle_margin=self.obstacle_margin,
             obstacle_push_speed=self.obstacle_push_speed,
             path_margin=self.path_margin,
+            obstacle_model=self.obstacle_model,
         )
         self._predictor = GoalPredictor(self._evaluator.n_goals, max_prob=self.max_prob)
         self._last_raw = None
@@ -173,6 +202,8 @@ class BlendingPolicy:
         prob = self._predictor.update_lists(ev.q_values, ev.values)
         self._last_raw, self._last = ev, None
         robot = list(ev.actions[prob.index(max(prob))])  # the first most probable goal (numpy.argmax)
+        if self.semantics == "reference":
+            return self._reference_blend(p, u, robot, _confidence(prob))
         push = self._evaluator._push(p)
         if push is not None:
             robot[0] += push[0]
@@ -181,6 +212,28 @@ class BlendingPolicy:
         alpha = self._alpha = blend_alpha(_confidence(prob), self.mode)
         beta = 1.0 - alpha
         return [alpha * r + beta * uj for r, uj in zip(robot, u, strict=False)]  # both (6,)
+
+    def _reference_blend(self, p: Vec3, u: Twist, robot: list[float], conf: float) -> list[float]:
+        """The authors' blend (module doc) of the most probable goal's ``robot`` action (6,)."""
+        if not conf > CONFIDENCE_THRESHOLD:  # direct teleoperation
+            self._alpha = 0.0
+            return list(u)
+        ev = self._evaluator
+        assisted = robot
+        robot_only = False
+        if ev.use_obstacle:
+            c = ev._center
+            dx, dy, dz = p[0] - c[0], p[1] - c[1], p[2] - c[2]
+            robot_only = math.sqrt(dx * dx + dy * dy + dz * dz) <= ev._path_radius + ROBOT_ONLY_EXTRA
+        if not robot_only:
+            assisted = [a + uj for a, uj in zip(robot, u, strict=True)]
+        if self.mode == "aggressive":
+            self._alpha = 1.0
+            return assisted
+        alpha = self._alpha = TIMID_SLOPE * (conf - CONFIDENCE_THRESHOLD) if conf <= 0.8 else TIMID_MAX_ALPHA
+        assisted[0] = alpha * assisted[0] + (1.0 - alpha) * u[0]
+        assisted[1] = alpha * assisted[1] + (1.0 - alpha) * u[1]
+        return assisted
 
     @property
     def belief(self) -> np.ndarray:

@@ -49,7 +49,7 @@ from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
-from sa_qd_assist.policies import costs, obstacle_path
+from sa_qd_assist.policies import costs, obstacle_detour, obstacle_path
 from sa_qd_assist.policies.goal_predictor import MAX_PROB_ANY_GOAL, GoalPredictor
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -64,6 +64,15 @@ OBSTACLE_PUSH_SPEED: float = 0.05
 #: ``dist <= obstacle_radius + obstacle_padding + 0.02``; the paper: "the robot's motion is
 #: determined only by the robot's policy").
 ROBOT_ONLY_EXTRA: float = 0.02
+#: How the value and the action go round an obstacle: ``"reference"`` (the authors'
+#: ``HuberAssistancePolicyObstacle``: a lateral repair point recomputed every tick
+#: (:mod:`~sa_qd_assist.policies.obstacle_detour`), the translation Huber switch at
+#: :data:`OBSTACLE_DELTA_SWITCH`, Q without the user's action, no potential-field push) or
+#: ``"wrap"`` (sa-qd's reading of the paper's text before issue 11: the shortest path
+#: wrapping round the sphere, from the state after the user's action, and the push).
+OBSTACLE_MODELS: tuple[str, ...] = ("reference", "wrap")
+#: Translation Huber switch of the reference obstacle policy [m] (0.07 without an obstacle).
+OBSTACLE_DELTA_SWITCH: float = 0.02
 
 
 Vec3 = tuple[float, float, float]
@@ -177,9 +186,11 @@ class GoalEvaluator:
         obstacle_aware: use the sphere-wrapping path when the scene has an obstacle.
         obstacle_margin: potential-field margin outside the sphere [m].
         obstacle_push_speed: potential-field top speed [m/s].
-        path_margin: margin added to the sphere radius for the wrapping path [m].
+        path_margin: margin added to the sphere radius for the wrapping path, and the
+            padding of the reference detour [m].
+        obstacle_model: one of :data:`OBSTACLE_MODELS`.
     Raises:
-        ValueError: a scene without goals or with badly shaped targets.
+        ValueError: a scene without goals or with badly shaped targets, an unknown model.
     """
 
     def __init__(
@@ -192,7 +203,11 @@ class GoalEvaluator:
         obstacle_margin: float,
         obstacle_push_speed: float,
         path_margin: float = obstacle_path.DEFAULT_MARGIN,
+        obstacle_model: str = "reference",
     ) -> None:
+        if obstacle_model not in OBSTACLE_MODELS:
+            raise ValueError(f"obstacle_model: expected one of {', '.join(OBSTACLE_MODELS)}, "
+                             f"got {obstacle_model!r}")
         goals = tuple(scene.goals)
         if len(goals) < 1:
             raise ValueError("scene.goals: expected at least 1 goal, got 0")
@@ -232,7 +247,14 @@ class GoalEvaluator:
             self._center = tuple(self.obstacle_center.tolist())
         #: sphere radius inflated by the path margin [m]
         self._path_radius = self.obstacle_radius + float(path_margin)
-        if self.use_obstacle:  # each target's end half of the wrapping paths, once per episode
+        self._padding = float(path_margin)
+        #: the authors' obstacle policy (lateral repair point) instead of the wrapping path
+        self.reference_obstacle = self.use_obstacle and obstacle_model == "reference"
+        self._trans_obstacle = costs.HuberTerm(
+            costs.TRANSLATION_LINEAR_MULTIPLIER, OBSTACLE_DELTA_SWITCH, costs.TRANSLATION_CONSTANT_ADD, 1.0,
+            linear=self.linear, apply_time=self.apply_time)
+        # each target's end half of the wrapping paths, once per episode
+        if self.use_obstacle and not self.reference_obstacle:
             self._goal_targets = [
                 [(t, tq, obstacle_path.path_end(t, self._center, self._path_radius)) for t, tq, _ in targets]
                 for targets in self._goal_targets
@@ -242,6 +264,8 @@ class GoalEvaluator:
     def _evaluate(self, p: Vec3, q: Quat, u: Twist) -> RawEvaluation:
         """V, Q and action of every goal for one tick (already validated inputs, see
         :func:`act_inputs`): ``p`` (3,) [m], ``q`` (4,) unit xyzw, ``u`` (6,) [m/s, rad/s]."""
+        if self.reference_obstacle:
+            return self._evaluate_reference_obstacle(p, q)
         T = self.apply_time
         trans, rot = self._trans, self._rot
         use_obstacle, center, path_radius = self.use_obstacle, self._center, self._path_radius
@@ -311,9 +335,62 @@ class GoalEvaluator:
             best_targets.append(best_k)
         return RawEvaluation(values, q_values, actions, best_targets)
 
+    def _evaluate_reference_obstacle(self, p: Vec3, q: Quat) -> RawEvaluation:
+        """:meth:`_evaluate` with the authors' obstacle policy (``HuberAssistancePolicyObstacle``):
+        per target, the path length through the repair point (or straight when clear) for V,
+        Q = cost + V at the same state (the user's action is not applied), the translation
+        action towards the repair point (away from the centre when inside the unpadded
+        sphere), the rotation from the current orientation."""
+        trans, rot, center, radius = self._trans_obstacle, self._rot, self._center, self.obstacle_radius
+        padding = self._padding
+        q_conj = (-q[0], -q[1], -q[2], q[3])
+        cx, cy, cz = p[0] - center[0], p[1] - center[1], p[2] - center[2]
+        dc = math.sqrt(cx * cx + cy * cy + cz * cz)
+        inside = dc < radius
+        values: list[float] = []
+        q_values: list[float] = []
+        actions: list[Twist] = []
+        best_targets: list[int] = []
+        for targets in self._goal_targets:
+            best_v = 0.0
+            for k, (t, tq, _) in enumerate(targets):
+                aim, d = obstacle_detour.detour_target(p, t, center, radius, padding)
+                r_now = costs.rotation_vector_tuple(tq, q_conj)
+                th = r_now[3]
+                v = trans.value(d) + rot.value(th)
+                if k > 0 and not v < best_v:
+                    continue
+                best_v, best_q, best_k = v, trans.cost(d) + rot.cost(th) + v, k
+                best = (aim, r_now)
+            aim, (rx, ry, rz, th) = best
+            if inside:  # collided: straight out, away from the centre
+                dx, dy, dz, n = cx, cy, cz, dc
+            else:
+                dx, dy, dz = aim[0] - p[0], aim[1] - p[1], aim[2] - p[2]
+                n = math.sqrt(dx * dx + dy * dy + dz * dz)
+            ux, uy, uz = (dx / n, dy / n, dz / n) if n > 0.0 else (0.0, 0.0, 0.0)
+            gain = trans.slope(n) / costs.ROBOT_TRANSLATION_COST_MULTIPLIER
+            damp = min(1.0, n / costs.TRANSLATION_DAMPING_DISTANCE)
+            if th > 0.0:
+                ax, ay, az = rx / th, ry / th, rz / th
+            else:
+                ax = ay = az = 0.0
+            slope = rot.slope(th)
+            rot_damp = min(1.0, th / costs.ROTATION_DAMPING_ANGLE)
+            m = costs.ROBOT_ROTATION_COST_MULTIPLIER
+            actions.append((
+                gain * ux * damp, gain * uy * damp, gain * uz * damp,
+                slope * ax / m * rot_damp, slope * ay / m * rot_damp, slope * az / m * rot_damp,
+            ))
+            values.append(best_v)
+            q_values.append(best_q)
+            best_targets.append(best_k)
+        return RawEvaluation(values, q_values, actions, best_targets)
+
     def _push(self, p: Vec3) -> Vec3 | None:
-        """Potential-field translation [m/s] at ``p`` (3-tuple); None when there is none."""
-        if not self.use_obstacle:
+        """Potential-field translation [m/s] at ``p`` (3-tuple); None when there is none (no
+        obstacle, or the reference obstacle model, which has no push)."""
+        if not self.use_obstacle or self.reference_obstacle:
             return None
         c = self._center
         diff = (p[0] - c[0], p[1] - c[1], p[2] - c[2])
@@ -384,9 +461,14 @@ class HindsightPolicy:
         obstacle_margin: float = OBSTACLE_MARGIN,
         obstacle_push_speed: float = OBSTACLE_PUSH_SPEED,
         path_margin: float = obstacle_path.DEFAULT_MARGIN,
+        obstacle_model: str = "reference",
         name: str | None = None,
     ) -> None:
         check_policy_params(action_apply_time, obstacle_margin, obstacle_push_speed, path_margin)
+        if obstacle_model not in OBSTACLE_MODELS:
+            raise ValueError(f"obstacle_model: expected one of {', '.join(OBSTACLE_MODELS)}, "
+                             f"got {obstacle_model!r}")
+        self.obstacle_model = obstacle_model
         self.path_margin = float(path_margin)
         self.linear = bool(linear)
         self.action_apply_time = float(action_apply_time)
@@ -410,6 +492,7 @@ class HindsightPolicy:
             obstacle_margin=self.obstacle_margin,
             obstacle_push_speed=self.obstacle_push_speed,
             path_margin=self.path_margin,
+            obstacle_model=self.obstacle_model,
         )
         self._predictor = GoalPredictor(self._evaluator.n_goals, max_prob=self.max_prob)
         self._last_raw = None

@@ -15,7 +15,8 @@ if TYPE_CHECKING:  # pragma: no cover
 __all__ = ["POLICY_NAMES", "AssistancePolicy", "make_policy"]
 
 #: Names accepted by :func:`make_policy`.
-POLICY_NAMES: tuple[str, ...] = ("ho", "ho-nolinear", "blend-timid", "blend-aggressive", "blend-timid-direct")
+POLICY_NAMES: tuple[str, ...] = ("ho", "ho-nolinear", "blend-timid", "blend-aggressive", "ho-wrap",
+                                 "blend-timid-paper", "blend-timid-direct")
 
 
 @runtime_checkable
@@ -51,9 +52,14 @@ def make_policy(name: str) -> AssistancePolicy:
 
     Args:
         name: one of :data:`POLICY_NAMES`: ``'ho'`` (hindsight optimization), ``'ho-nolinear'``
-            (without the near-goal linear cost zone), ``'blend-timid'``, ``'blend-aggressive'``,
-            ``'blend-timid-direct'`` (timid blending whose autonomous command ignores the obstacle:
-            straight at the most probable goal, no sphere wrapping, no potential-field push).
+            (without the near-goal linear cost zone), ``'blend-timid'``, ``'blend-aggressive'``
+            (the authors' blending and obstacle policy); the other readings kept by name:
+            ``'ho-wrap'`` (hindsight optimization going round an obstacle on the shortest
+            wrapping path, with the potential-field push: sa-qd before issue 11),
+            ``'blend-timid-paper'`` (the paper's text: ``alpha * robot + (1 - alpha) * user`` in
+            all six dimensions, wrapping path and push: sa-qd's blend-timid before issue 11),
+            ``'blend-timid-direct'`` (as blend-timid-paper, but the autonomous command ignores
+            the obstacle: straight at the most probable goal, no wrapping, no push).
     Raises:
         ValueError: unknown name (the message lists the valid ones).
     """
@@ -65,6 +71,10 @@ def make_policy(name: str) -> AssistancePolicy:
         return BlendingPolicy(mode="timid")
     if name == "blend-aggressive":
         return BlendingPolicy(mode="aggressive")
+    if name == "ho-wrap":
+        return HindsightPolicy(linear=True, obstacle_model="wrap", name="ho-wrap")
+    if name == "blend-timid-paper":
+        return BlendingPolicy(mode="timid", obstacle_model="wrap", semantics="paper-text", name="blend-timid-paper")
     if name == "blend-timid-direct":
-        return BlendingPolicy(mode="timid", obstacle_aware=False, name="blend-timid-direct")
+        return BlendingPolicy(mode="timid", obstacle_aware=False, semantics="paper-text", name="blend-timid-direct")
     raise ValueError(f"policy name: expected one of {', '.join(POLICY_NAMES)}, got {name!r}")

@@ -37,13 +37,16 @@ def section_obstacle(ctx: ReportContext) -> None:
         stats = [obstacle_stats(r) for r in rs]
         mean = {k: float(np.nanmean([s[k] for s in stats])) for k in stats[0]}
         paper = PAPER_OBSTACLE.get(policy)
-        rows.append([policy, alg_title(alg), str(len(rs)), f"{100 * mean['coverage']:.2f}%", f"{mean['elites']:.0f}",
+        rows.append([policy, alg_title(alg), str(len(rs)), f"{100 * mean['coverage']:.2f}%",
+                     f"{100 * mean['coverage_free_layer']:.1f}% / {100 * mean['coverage_collision_layer']:.1f}%",
+                     f"{mean['elites']:.0f}",
                      f"{100 * mean['collision_share']:.1f}%", fmt_f(mean["mean_time_free"]) + " s",
                      f"{mean['timeouts_free']:.0f}", f"{mean['collisions_low_variation']:.0f}",
                      f"{paper['coverage']:.0f}% / {paper['mean_time']:.2f} s" if paper else "not in the paper"])
         ctx.data["obstacle"].append({"policy": policy, "algorithm": alg, "runs": [str(r.path) for r in rs],
                                       "stats": stats})
-    d.table(["policy", "algorithm", "runs", "coverage", "elites", "colliding elites",
+    d.table(["policy", "algorithm", "runs", "coverage",
+             "coverage per layer (no collision / collision)", "elites", "colliding elites",
              "mean time to completion, no-collision elites", "no-collision elites at the time limit",
              f"colliding elites with human variation <= {LOW_VARIATION_M} m",
              "paper: coverage / mean time without collision"], rows)

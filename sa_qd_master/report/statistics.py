@@ -163,8 +163,10 @@ def distortion_stats(counts: np.ndarray) -> dict[str, float]:
 
 
 def obstacle_stats(run: Run) -> dict[str, float]:
-    """Coverage, elites, share of colliding elites, mean time of the no-collision elites [s],
-    no-collision elites at the time limit, colliding elites with low human variation."""
+    """Coverage (of all cells, and of each collision layer's cells: the paper's 47 % / 69 % are
+    of the 10 x 100 = 1,000 cells of a layer), elites, share of colliding elites, mean time of
+    the no-collision elites [s], no-collision elites at the time limit, colliding elites with
+    low human variation."""
     from sa_qd_master.search.archive import coverage
 
     el = run.elites()
@@ -172,7 +174,10 @@ def obstacle_stats(run: Run) -> dict[str, float]:
     coll = el["collision"] >= 0.5
     free = el[~coll]
     low = el[coll & (el["human_variation"] <= LOW_VARIATION_M)]
+    layer_cells = run.space.cells / 2  # the collision axis has two bins
     return {"coverage": coverage(run.archive), "elites": float(len(el)),
+            "coverage_free_layer": float(len(free)) / layer_cells,
+            "coverage_collision_layer": float(coll.sum()) / layer_cells,
             "collision_share": float(coll.mean()) if len(el) else float("nan"),
             "collision_elites": float(coll.sum()),
             "mean_time_free": float(free["objective"].mean()) if len(free) else float("nan"),

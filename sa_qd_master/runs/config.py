@@ -209,9 +209,9 @@ class ObstacleSettings(_Section):
     """Fixed geometry of the obstacle space [m]."""
 
     _section = "obstacle"
-    goal_y: float = _f(0.15, "float", "goal depth [m]")
-    obstacle_y: float = _f(0.05, "float", "obstacle centre depth [m]")
-    radius: float = _f(0.03, "float", "obstacle radius [m]")
+    goal_y: float = _f(spaces.OBSTACLE_GOAL_Y, "float", "goal depth [m]")
+    obstacle_y: float = _f(spaces.OBSTACLE_Y, "float", "obstacle centre depth [m]")
+    radius: float = _f(spaces.OBSTACLE_RADIUS, "float", "obstacle radius [m]")
 
     def __post_init__(self) -> None:
         try:

@@ -42,9 +42,10 @@ EXPERIMENTS = ("table1", "obstacle")
 TABLE1_SPACES = ("distance-rationality-2g", "distance-variation-2g", "distance-variation-3g")
 #: The paper's algorithms first (MAP-Elites, CMA-ES, random), then the extra rows.
 TABLE1_ALGORITHMS = ("map-elites", "cma-es", "random", "cma-me", "cma-mae")
-#: HO and timid blending as in the paper, then timid blending whose robot command ignores the
-#: obstacle (``blend-timid-direct``; see docs/results.md on why the paper's collisions need it).
-OBSTACLE_POLICIES = ("ho", "blend-timid", "blend-timid-direct")
+#: HO and timid blending as the authors' code ran them, then the other readings: timid blending
+#: as the paper's text reads (``blend-timid-paper``) and with a robot command that ignores the
+#: obstacle (``blend-timid-direct``).
+OBSTACLE_POLICIES = ("ho", "blend-timid", "blend-timid-paper", "blend-timid-direct")
 PLAN_FILE = "experiment.toml"
 LOCK_FILE = ".experiment.lock"
 

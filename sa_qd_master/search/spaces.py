@@ -61,6 +61,15 @@ __all__ = [
     "make_space",
 ]
 
+#: The obstacle study's geometry (paper frame [m]), after the authors' ``BC_obstacle_new.tml``:
+#: sphere radius 0.07 (with the policies' and the user's 2 cm padding), its centre 12 cm in
+#: front of the start and 12 cm before the grasp target (the target is 6 cm in front of the
+#: goal object), as the reference's 3-D distances (start 0.12 from the centre, the target
+#: 0.12); here start, centre and targets share one height, so the study is planar.
+OBSTACLE_GOAL_Y: float = 0.15
+OBSTACLE_Y: float = -0.03
+OBSTACLE_RADIUS: float = 0.07
+
 SPACE_NAMES = ("distance-rationality", "distance-variation", "obstacle")
 
 # Measure axes of each space, in axis order; their default (low, high, bins) are the
@@ -213,8 +222,8 @@ class ObstacleEncoding(ParamEncoding):
         obstacle_radius: Sphere radius [m], in (0, 0.1].
     """
 
-    def __init__(self, *, goal_y: float = 0.15, obstacle_y: float = 0.05,
-                 obstacle_radius: float = 0.03) -> None:
+    def __init__(self, *, goal_y: float = OBSTACLE_GOAL_Y, obstacle_y: float = OBSTACLE_Y,
+                 obstacle_radius: float = OBSTACLE_RADIUS) -> None:
         if not GOAL_Y_RANGE[0] <= goal_y <= GOAL_Y_RANGE[1]:
             raise ValueError(f"goal_y: expected a value in {list(GOAL_Y_RANGE)}, got {goal_y}")
         if not (np.isfinite(obstacle_y) and obstacle_y < goal_y):
@@ -338,9 +347,9 @@ def make_space(
     goals: int | None = None,
     ranges: Mapping[str, tuple[float, float]] | None = None,
     bins: Mapping[str, int] | None = None,
-    goal_y: float = 0.15,
-    obstacle_y: float = 0.05,
-    obstacle_radius: float = 0.03,
+    goal_y: float = OBSTACLE_GOAL_Y,
+    obstacle_y: float = OBSTACLE_Y,
+    obstacle_radius: float = OBSTACLE_RADIUS,
 ) -> BehaviourSpace:
     """Build a behaviour space by name.
 

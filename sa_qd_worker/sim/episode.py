@@ -120,14 +120,15 @@ def _quat_angle(q1: np.ndarray, q2: np.ndarray) -> float:
     return 2.0 * math.acos(min(1.0, dot))
 
 
-def scenario_measures(scenario: Scenario, scene: Scene, collided: bool) -> dict[str, float]:
+def scenario_measures(scenario: Scenario, scene: Scene, collided: bool, *,
+                      advance_rule: str = DEFAULT_ADVANCE_RULE) -> dict[str, float]:
     """Every measure defined for ``scenario`` (unclipped): goal_distance (>= 2 goals),
     human_variation, rationality, collision, objects_x_distance (with an obstacle)."""
     out: dict[str, float] = {}
     if scenario.n_goals >= 2:
         out["goal_distance"] = measures_mod.goal_distance(scenario)
     out["human_variation"] = measures_mod.human_variation(scenario)
-    out["rationality"] = rationality(scenario, scene)
+    out["rationality"] = rationality(scenario, scene, advance_rule=advance_rule)
     out["collision"] = measures_mod.collision(bool(collided))
     if scenario.obstacle is not None:
         out["objects_x_distance"] = measures_mod.objects_lateral_distance(scenario)
@@ -276,7 +277,8 @@ class Episode:
         if not self.done:
             raise RuntimeError("result() called before the episode ended")
         assessment = self.tick * self.dt if self.reached else self.time_limit_s
-        measures = {n: float(v) for n, v in scenario_measures(self.scenario, self.scene, self.collided).items()}
+        measures = {n: float(v) for n, v in scenario_measures(self.scenario, self.scene, self.collided,
+                                                                    advance_rule=self.advance_rule).items()}
         if self._belief is None:
             belief = [1.0 / self.scene.n_goals] * self.scene.n_goals
         else:

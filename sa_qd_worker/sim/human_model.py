@@ -3,11 +3,14 @@
 Waypoints (7,3), base frame [m]: ``w0`` = the end effector's start
 (``frame.start_position()``), ``w1..w5`` equidistant (by arc length) on the nominal path
 from the start to the goal target, each shifted laterally by its disturbance, and
-``w6`` = the goal target. The nominal path is the straight segment, or with an obstacle
-the shortest path wrapping around the (margin-inflated) sphere
-(:mod:`sa_qd_assist.policies.obstacle_path`). The goal target is the human goal's only target, or
-with several targets the one with the shortest (obstacle-aware) path from the start
-(ties -> the lowest index).
+``w6`` = the goal target. The nominal path is the straight segment; with an obstacle, the
+authors' waypoints: the straight ones, each moved sideways in 1 cm steps until the segment
+from the previous one clears the sphere padded by 2 cm, on the shorter side, ties to base
+``-Y`` (:func:`sa_qd_assist.policies.obstacle_detour.user_waypoints`; the robot's detour ties
+to ``+Y``); with ``advance_rule="proximity"`` (sa-qd's user before issue 11) the shortest
+path wrapping around the sphere (:mod:`sa_qd_assist.policies.obstacle_path`). The goal
+target is the human goal's only target, or with several targets the one with the shortest
+(obstacle-aware) path from the start (ties -> the lowest index).
 
 Lateral shift: paper ``x`` is lateral, so a disturbance ``d`` adds ``+d`` to the paper
 ``x`` of the waypoint, i.e. ``paper_to_base(d, 0) - paper_to_base(0, 0)`` = ``-d`` on base
@@ -74,7 +77,7 @@ import numpy as np
 from sa_qd_assist.core import frame
 from sa_qd_assist.core.scenario import Scenario
 from sa_qd_assist.core.scene import Scene
-from sa_qd_assist.policies import obstacle_path
+from sa_qd_assist.policies import obstacle_detour, obstacle_path
 
 __all__ = [
     "ADVANCE_RADIUS",
@@ -133,7 +136,7 @@ class SimulatedHuman:
     Args:
         scenario: gives the human goal index and the 5 disturbances [m].
         scene: base-frame scene built from ``scenario`` (goal targets, obstacle).
-        advance_rule: one of :data:`ADVANCE_RULES` (default ``"reference"``).
+        advance_rule: one of :data:`ADVANCE_RULES` (default ``"reference-near"``).
     Raises:
         ValueError: the scene's number of goals differs from the scenario's, or an
             unknown ``advance_rule``.
@@ -158,9 +161,14 @@ class SimulatedHuman:
         fractions = np.arange(N_INTERMEDIATE + 2) / (N_INTERMEDIATE + 1)  # 0, 1/6, ..., 1
         if scene.obstacle_center is None:
             nominal = start + fractions[:, None] * (target - start)
-        else:
+        elif advance_rule == "proximity":  # sa-qd's user before issue 11: the wrapping path
             c, r = scene.obstacle_center, scene.obstacle_radius
             nominal = obstacle_path.points_along_path(start, target, c, r, fractions)
+        else:  # the authors' waypoints: straight, repaired sideways (ties to -Y)
+            c, r = scene.obstacle_center, scene.obstacle_radius
+            nominal = np.array(obstacle_detour.user_waypoints(
+                tuple(start.tolist()), tuple(target.tolist()), tuple(np.asarray(c, dtype=float).tolist()),
+                float(r), N_INTERMEDIATE))
         nominal[0], nominal[-1] = start, target
         # lateral shift: +d on paper x, through the (affine) frame map
         lateral = frame.paper_to_base(1.0, 0.0, 0.0) - frame.paper_to_base(0.0, 0.0, 0.0)

@@ -50,7 +50,7 @@ import numpy as np
 from sa_qd_assist.core.scenario import Scenario
 from sa_qd_assist.core.scene import Scene
 from sa_qd_assist.policies import obstacle_path
-from sa_qd_worker.sim.human_model import SimulatedHuman
+from sa_qd_worker.sim.human_model import DEFAULT_ADVANCE_RULE, SimulatedHuman
 
 __all__ = [
     "BETA_GRID",
@@ -216,6 +216,7 @@ def rationality(
     betas: np.ndarray = BETA_GRID,
     n_directions: int = N_DIRECTIONS,
     length_unit: float = LENGTH_UNIT,
+    advance_rule: str = DEFAULT_ADVANCE_RULE,
 ) -> float:
     """BC3 of a scenario: MAP beta of its simulated user's waypoints (see module doc).
 
@@ -223,10 +224,11 @@ def rationality(
         scenario: the scenario (human goal, disturbances).
         scene: its base-frame scene (``build_scene(scenario)``).
         betas, n_directions, length_unit: see :func:`beta_log_posterior`.
+        advance_rule: the simulated user's rule (its waypoints round an obstacle depend on it).
     Returns:
         beta, one of ``betas`` (in [0, 1000] for the default grid).
     """
-    human = SimulatedHuman(scenario, scene)
+    human = SimulatedHuman(scenario, scene, advance_rule=advance_rule)
     log_post = beta_log_posterior(
         human.waypoints,
         human.goal_target,

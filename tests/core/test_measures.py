@@ -132,7 +132,7 @@ def test_specs_from_the_paper():
         "goal_distance": (0.0, 0.32, 25),
         "human_variation": (0.0, 0.112, 100),
         "rationality": (0.0, 1000.0, 101),
-        "objects_x_distance": (0.0, 0.25, 25),
+        "objects_x_distance": (0.0, 0.2, 10),
         "collision": (0.0, 1.0, 2),
     }
     assert {n: (s.low, s.high, s.bins) for n, s in MEASURE_SPECS.items()} == expected
@@ -178,7 +178,7 @@ def test_clip_measures_in_range_unchanged():
 def test_clip_measures_reports_clipped_names():
     specs = measure_specs(["goal_distance", "objects_x_distance", "rationality"])
     values, clipped = clip_measures(np.array([0.3201562, 0.3, -1.0]), specs)
-    np.testing.assert_allclose(values, [0.32, 0.25, 0.0])
+    np.testing.assert_allclose(values, [0.32, 0.2, 0.0])
     assert clipped == ["goal_distance", "objects_x_distance", "rationality"]
 
 

@@ -59,9 +59,10 @@ def _human_twist(ee: np.ndarray, goal: np.ndarray) -> np.ndarray:
     return np.concatenate([0.2 * u, np.zeros(3)])
 
 
-def test_single_goal_timid_runs_at_0_6():
+@pytest.mark.parametrize("name", ["blend-timid", "blend-timid-paper"])
+def test_single_goal_timid_runs_at_0_6(name):
     goal = _goal(0.125, 0.15)
-    p = make_policy("blend-timid")
+    p = make_policy(name)
     p.reset(Scene((goal,)))
     assert np.isnan(p.alpha)
     ee = frame.start_position()
@@ -73,7 +74,12 @@ def test_single_goal_timid_runs_at_0_6():
     # damped by 0.01 / (pi/12)
     w = 0.07 * (0.2 / (np.pi / 32) * 0.01 + 0.01) / 0.05 * 0.01 / (np.pi / 12)
     robot = np.array([0.06125, 0, 0, 0, 0, -w])
-    np.testing.assert_allclose(tw, 0.6 * robot + 0.4 * user, atol=1e-12)
+    if name == "blend-timid-paper":  # the paper's text: alpha * robot + (1 - alpha) * user, all 6
+        np.testing.assert_allclose(tw, 0.6 * robot + 0.4 * user, atol=1e-12)
+    else:  # the authors' code: HO's command (robot + user) with only x-y blended with the user
+        ho = robot + user
+        np.testing.assert_allclose(tw[:2], 0.6 * ho[:2] + 0.4 * user[:2], atol=1e-12)
+        np.testing.assert_allclose(tw[2:], ho[2:], atol=1e-12)
 
 
 def test_aggressive_uncertain_gives_user_command():
@@ -101,7 +107,7 @@ def test_belief_matches_hindsight_updates():
 
 def test_robot_command_heads_for_most_probable_goal():
     scene = Scene((_goal(0.0, 0.1), _goal(0.25, 0.1)))
-    p = BlendingPolicy(mode="aggressive")
+    p = BlendingPolicy(mode="aggressive", semantics="paper-text", obstacle_model="wrap")
     p.reset(scene)
     ee = frame.start_position()
     goal = scene.goals[1].targets[0]
@@ -117,7 +123,7 @@ def test_robot_command_heads_for_most_probable_goal():
 def test_obstacle_push_is_scaled_by_alpha():
     goal = _goal(0.125, 0.15)
     c = frame.paper_to_base(0.125, 0.0, frame.TARGET_Z)
-    p = BlendingPolicy(mode="timid")
+    p = BlendingPolicy(mode="timid", semantics="paper-text", obstacle_model="wrap")
     p.reset(Scene((goal,), c, 0.04))
     ee = c + np.array([0.0, 0.04, 0.0])  # on the surface: push 0.05 m/s along +Y
     tw = p.act(ee, EE_QUAT, np.zeros(6), DT)
@@ -181,7 +187,7 @@ def test_path_margin_is_validated_and_changes_the_wrapping_value():
     obs = ep.observe()
     values = {}
     for margin in (0.0, 0.02):
-        pol = HindsightPolicy(path_margin=margin)
+        pol = HindsightPolicy(path_margin=margin, obstacle_model="wrap")
         pol.reset(ep.scene)
         pol.act(obs.ee_pos, obs.ee_quat, np.zeros(6), DT)
         values[margin] = float(pol.last_evaluation.values[0])

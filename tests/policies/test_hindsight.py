@@ -56,7 +56,8 @@ def _run(policy, scene: Scene, human_goal: int, t_max: float = 10.0):
 
 
 def test_make_policy_names_and_protocol():
-    assert POLICY_NAMES == ("ho", "ho-nolinear", "blend-timid", "blend-aggressive", "blend-timid-direct")
+    assert POLICY_NAMES == ("ho", "ho-nolinear", "blend-timid", "blend-aggressive", "ho-wrap",
+                            "blend-timid-paper", "blend-timid-direct")
     for name in POLICY_NAMES:
         p = make_policy(name)
         assert p.name == name
@@ -214,7 +215,7 @@ def test_obstacle_value_uses_path_length_and_direction():
     scene = _scene([(0.125, 0.15)], obstacle=(0.125, 0.0, 0.04))
     target = scene.goals[0].targets[0]
     ee = frame.start_position()
-    p = HindsightPolicy()
+    p = HindsightPolicy(obstacle_model="wrap")
     p.reset(scene)
     tw = p.act(ee, EE_QUAT, np.zeros(6), DT)
     c, r = scene.obstacle_center, scene.obstacle_radius
@@ -233,7 +234,7 @@ def test_obstacle_value_uses_path_length_and_direction():
 def test_obstacle_potential_field_push():
     scene = _scene([(0.125, 0.15)], obstacle=(0.125, 0.0, 0.04))
     c = scene.obstacle_center
-    p = HindsightPolicy()
+    p = HindsightPolicy(obstacle_model="wrap")
     p.reset(scene)
     ev = p._evaluator
     out = np.array([0.0, 1.0, 0.0])

@@ -19,7 +19,7 @@ def test_defaults_are_the_papers_settings():
     assert (c.cma_es.popsize, c.cma_es.sigma0, c.cma_es.stds_goals,
             c.cma_es.stds_disturbances, c.cma_es.restarts) == (12, 0.05, 1.0, 0.5, "bipop")
     assert c.emitters.learning_rate == 0.01
-    assert (c.obstacle.goal_y, c.obstacle.obstacle_y, c.obstacle.radius) == (0.15, 0.05, 0.03)
+    assert (c.obstacle.goal_y, c.obstacle.obstacle_y, c.obstacle.radius) == (0.15, -0.03, 0.07)
     assert (c.dispatch.in_flight_per_worker, c.dispatch.request_timeout_s) == (2, 60.0)
     assert RunConfig(space="obstacle").goals == 1
 
@@ -31,7 +31,7 @@ def test_toml_round_trip(tmp_path):
     path = tmp_path / "c.toml"
     path.write_text(c.to_toml())
     assert load_config(path) == c
-    assert load_config(path).make_space().dims == [25, 50, 2]
+    assert load_config(path).make_space().dims == [10, 50, 2]
 
 
 @pytest.mark.parametrize("toml, key", [

@@ -230,12 +230,12 @@ def test_report_numbers_match_run_dirs(smoke):
             assert abs(float(m.group(4)) - qd.std(ddof=1)) < 0.051
     assert "62.8% / 10128" in md  # the paper's number, beside ours
     assert "not directly comparable" in md  # budget 30, not 10,000
-    # Obstacle study: coverage per policy from its archive (25 x 100 x 2 cells).
+    # Obstacle study: coverage per policy from its archive (10 x 100 x 2 cells).
     for policy in ex.OBSTACLE_POLICIES:
         run = smoke["ob"] / "obstacle-1g" / f"map-elites-{policy}" / "trial-0"
         frame = _archive(run)
         cov = _cell(md, policy, "coverage")
-        assert abs(float(cov.rstrip("%")) - 100 * len(frame) / 5000) < 0.006
+        assert abs(float(cov.rstrip("%")) - 100 * len(frame) / 2000) < 0.006
         coll = frame["measures_2"] >= 0.5
         free = frame.loc[~coll, "objective"]
         if len(free):

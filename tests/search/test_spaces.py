@@ -18,7 +18,7 @@ def test_paper_axes():
     assert dv.n_goals == 3 and dv.solution_dim == 2 * 3 + 5
     ob = make_space("obstacle")
     assert ob.measure_names == ("objects_x_distance", "human_variation", "collision")
-    assert ob.dims == [25, 100, 2] and ob.n_goals == 1 and ob.solution_dim == 7
+    assert ob.dims == [10, 100, 2] and ob.n_goals == 1 and ob.solution_dim == 7
 
 
 def test_goals_encoding_layout_and_bounds():
@@ -115,7 +115,7 @@ def test_clip_axes_into_the_space_others_into_the_table():
     values, clipped = make_space("obstacle").clip(raw)
     assert list(values) == list(raw)  # every key, in order
     assert values == {"human_variation": 0.112, "rationality": 0.0, "collision": 1.0,
-                      "objects_x_distance": 0.25, "custom": 7.0}
+                      "objects_x_distance": 0.2, "custom": 7.0}
     assert clipped == ["human_variation", "rationality", "objects_x_distance"]  # in the mapping's order
     wide = make_space("obstacle", ranges={"objects_x_distance": (0.0, 0.4), "human_variation": (0.0, 0.3)})
     values, clipped = wide.clip(raw)

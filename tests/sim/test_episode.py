@@ -148,7 +148,7 @@ def test_evaluate_scenario_runs_and_reports_the_advance_rule():
     old = evaluate_scenario(sc.to_dict(), {"policy": "blend-timid", "advance_rule": "proximity"})
     assert (ref["advance_rule"], old["advance_rule"]) == ("reference", "proximity")
     assert evaluate_scenario(sc.to_dict(), {"policy": "blend-timid"})["advance_rule"] == "reference-near"
-    assert ref["outcome"] != old["outcome"]  # the rule changes the episode, visibly
+    assert ref["assessment"] > old["assessment"] + 3.0  # the reference user creeps: visibly slower
     with pytest.raises(ValueError, match="advance_rule"):
         evaluate_scenario(sc.to_dict(), {"advance_rule": "near"})
 

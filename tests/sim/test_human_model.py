@@ -87,7 +87,7 @@ def test_waypoints_disturbed_laterally_by_exactly_d(disturbances):
 
 def test_obstacle_waypoints_equidistant_by_arc_length_and_outside():
     ob = Obstacle(0.125, 0.0, 0.06)  # right on the straight line from the start
-    human, _, scene = _human(goals=((0.13, 0.18),), disturbances=MIXED, obstacle=ob)
+    human, _, scene = _human(goals=((0.13, 0.18),), disturbances=MIXED, obstacle=ob, advance_rule="proximity")
     n, c, r = human.nominal_waypoints, scene.obstacle_center, scene.obstacle_radius
     total = obstacle_path.shortest_path_length(n[0], n[-1], c, r)
     assert total > np.linalg.norm(n[-1] - n[0]) + 1e-3  # the path really wraps

@@ -148,8 +148,8 @@ def test_obstacle_uses_obstacle_aware_value():
     ob = Obstacle(0.125, 0.05, 0.05)
     sc = Scenario(goals=((0.125, 0.2),), human_goal=0, disturbances=(0.0,) * 5, obstacle=ob)
     scene = build_scene(sc)
-    human = SimulatedHuman(sc, scene)
-    assert rationality(sc, scene) == 1000.0
+    human = SimulatedHuman(sc, scene, advance_rule="proximity")  # the old user: the wrapping path
+    assert rationality(sc, scene, advance_rule="proximity") == 1000.0
     euclid = map_beta(beta_log_posterior(human.waypoints, human.goal_target))
     assert euclid < 1000.0
 

@@ -1,0 +1,65 @@
+"""The obstacle study as the authors' code ran it, on real episodes (PyBullet arm, real policies)."""
+
+from __future__ import annotations
+
+import pytest
+
+from sa_qd_assist.core import frame
+from sa_qd_assist.core.scenario import Obstacle, Scenario
+from sa_qd_assist.policies import obstacle_detour
+from sa_qd_master.search import spaces
+from sa_qd_worker.sim.episode import run_episode
+
+#: Two of 100 random obstacle layouts (numpy default_rng(0), the study's geometry) where timid
+#: blending drives the end effector into the sphere and hindsight optimization reaches the goal.
+BLENDING_COLLIDES = [
+    {"goals": [[0.1823741402459996, 0.15]], "human_goal": 0,
+     "disturbances": [0.04350724237877683, 0.031585355412153224, -0.04972614998298519,
+                      0.03574042765875694, -0.046641442469453565],
+     "obstacle": {"x": 0.13590624786635572, "y": -0.03, "radius": 0.07}},
+    {"goals": [[0.12591924480014474, 0.15]], "human_goal": 0,
+     "disturbances": [0.041383766767316296, -0.002385292803124696, 0.03637862410970849,
+                      0.02015685660618728, -0.020607574402544238],
+     "obstacle": {"x": 0.1883616346459763, "y": -0.03, "radius": 0.07}},
+]
+
+
+@pytest.mark.parametrize("spec", BLENDING_COLLIDES, ids=["a", "b"])
+def test_timid_blending_collides_where_ho_reaches(spec):
+    sc = Scenario.from_dict(spec)
+    blend = run_episode(sc, "blend-timid")
+    assert blend.collided and blend.outcome == "collision"
+    ho = run_episode(sc, "ho")
+    assert ho.reached and not ho.collided
+
+
+def _behind() -> Scenario:
+    x = frame.MID_X  # the start's lateral position: goal, sphere and start in line
+    return Scenario(goals=((x, spaces.OBSTACLE_GOAL_Y),), human_goal=0, disturbances=(0.0,) * 5,
+                    obstacle=Obstacle(x=x, y=spaces.OBSTACLE_Y, radius=spaces.OBSTACLE_RADIUS))
+
+
+def test_in_line_the_user_and_the_robot_break_ties_to_opposite_sides():
+    start = tuple(frame.start_position().tolist())
+    c = (start[0] + 0.12, start[1], start[2])
+    goal = (start[0] + 0.24, start[1], start[2])
+    wps = obstacle_detour.user_waypoints(start, goal, c, 0.07, 5)
+    assert min(w[1] for w in wps[1:-1]) < -0.05 and max(w[1] for w in wps[1:-1]) <= 0.0  # user: -Y
+    aim, length = obstacle_detour.detour_target(start, goal, c, 0.07)
+    assert aim[1] > 0.05 and length > 0.24  # robot: +Y, round the padded sphere
+
+
+def test_goal_straight_behind_the_sphere_optimal_user():
+    """The paper's in-line case. Measured here (not the paper's picture, see docs/results.md):
+    nothing obstacle-aware collides; hindsight optimization times out between two grasps of
+    the goal (the user heads for the -Y grasp, the robot's detour for the +Y one; the paper's
+    HO time-outs "when the goal object was exactly behind the obstacle"), the authors' timid
+    blending reaches (it keeps the user's whole x-y input, which wins the side), and only
+    blending whose robot command ignores the sphere collides."""
+    sc = _behind()
+    outcomes = {p: run_episode(sc, p) for p in ("ho", "blend-timid", "blend-timid-direct", "ho-wrap")}
+    assert not any(r.collided for p, r in outcomes.items() if p != "blend-timid-direct")
+    assert outcomes["ho"].outcome == "timeout-deadlock"
+    assert outcomes["blend-timid"].reached
+    assert outcomes["ho-wrap"].reached
+    assert outcomes["blend-timid-direct"].outcome == "collision"
