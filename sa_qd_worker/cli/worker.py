@@ -15,6 +15,8 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import re
+import socket
 import sys
 import time
 from pathlib import Path
@@ -29,11 +31,44 @@ EXECUTORS = ("events", "single")
 #: rclpy's C++ EventsExecutor: measured 2.3x faster per tick than the SingleThreadedExecutor
 #: (docs/topics.md). ``$SA_QD_WORKER_EXECUTOR`` overrides the default.
 DEFAULT_EXECUTOR = os.environ.get("SA_QD_WORKER_EXECUTOR", "events")
+#: How long a starting worker looks on the graph for another server of its service [s].
+DEFAULT_ID_CHECK_S = 2.0
+
+
+class DuplicateWorkerError(RuntimeError):
+    """Another worker already serves this worker's id on the ROS graph."""
+
+
+#: Fast DDS profile with a short participant lease (a killed worker leaves the graph in ~3 s).
+LEASE_PROFILE = Path(__file__).resolve().parents[1] / "config" / "fastdds_lease.xml"
+PROFILE_ENVS = ("FASTRTPS_DEFAULT_PROFILES_FILE", "FASTDDS_DEFAULT_PROFILES_FILE")
+
+
+def use_short_lease(env: dict | None = None) -> None:
+    """Point Fast DDS at :data:`LEASE_PROFILE` unless another RMW or a profile file is chosen
+    (before the first node of this process; children inherit it)."""
+    env = os.environ if env is None else env
+    if env.get("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp").startswith("rmw_fastrtps") and \
+            not any(env.get(k) for k in PROFILE_ENVS):
+        env["FASTRTPS_DEFAULT_PROFILES_FILE"] = str(LEASE_PROFILE)
+
+
+def default_worker_id(host: str | None = None, pid: int | None = None) -> str:
+    """``<hostname>_<pid>`` as a valid ROS name token (unique per host and process, also when
+    every container runs the worker as the same pid)."""
+    host = re.sub(r"[^A-Za-z0-9_]", "_", (host if host is not None else socket.gethostname()))[:40]
+    if not host or not host[0].isalpha():
+        host = "w" + host
+    return f"{host}_{os.getpid() if pid is None else pid}"
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--id", dest="worker_id", default=None,
-                   help="worker id (letters, digits, _); default w<pid>. Service: <prefix>/<id>/evaluate")
+                   help="worker id (letters, digits, _); default <hostname>_<pid>. Service: <prefix>/<id>/evaluate; "
+                        "refused when another worker already serves it")
+    p.add_argument("--id-check", type=float, default=DEFAULT_ID_CHECK_S, metavar="S",
+                   help=f"look this long for another worker with this id before starting [s] "
+                        f"(default {DEFAULT_ID_CHECK_S:g}; 0: only the check before serving)")
     p.add_argument("--assist", choices=ASSIST_CHOICES, default="ho",
                    help="assistance node to start with this default policy, or external (start none)")
     p.add_argument("--nodes", choices=NODE_LAYOUTS, default=DEFAULT_NODES,
@@ -90,27 +125,34 @@ class WorkerStack:
         self.service_name = ""
         self._param_client = None
 
-    def start(self, *, timeout_s: float = 30.0) -> str:
-        """Init rclpy (if needed), create the nodes, wait until they are connected, serve.
+    def start(self, *, timeout_s: float = 30.0, id_check_s: float = 0.0) -> str:
+        """Init rclpy (if needed), refuse a duplicate id, create the nodes, wait until they are
+        connected, serve.
 
         Returns:
             the service name.
         Raises:
+            DuplicateWorkerError: ``<namespace>/evaluate`` already has a server (looked for
+                ``id_check_s`` before creating any node, and again just before serving).
             RuntimeError: the nodes did not connect within ``timeout_s``, or a child exited.
         """
         import rclpy
         from rclpy.parameter import Parameter
 
-        from sa_qd_assist.ros.ros_common import make_executor
+        from sa_qd_assist.ros.ros_common import lean_node_kwargs, make_executor
         from sa_qd_worker.ros.arm_node import ArmNode, EpisodeConfig
         from sa_qd_worker.ros.worker_service import WorkerNode
 
         if not rclpy.ok():
             rclpy.init(args=["sa-qd-worker", "--ros-args", *self.ros_args])
         ns = self.namespace
+        # Before any node joins the namespace: another worker's nodes there would cross-talk.
+        probe = rclpy.create_node(f"sa_qd_id_check_{os.getpid()}", **lean_node_kwargs())
+        try:
+            self._refuse_duplicate(probe, id_check_s)
+        finally:
+            probe.destroy_node()
         self.executor = make_executor(self.executor_kind)
-        from sa_qd_assist.ros.ros_common import lean_node_kwargs
-
         arm = ArmNode(namespace=ns, **lean_node_kwargs([Parameter("sim", value=self.sim)]))
         self.nodes.append(arm)
         set_policy = None
@@ -151,8 +193,24 @@ class WorkerStack:
                 raise RuntimeError(f"worker {self.worker_id}: nodes not connected within {timeout_s:g} s: "
                                    f"waiting for {' and '.join(missing)}")
             self.executor.spin_once(timeout_sec=0.05)
+        self._refuse_duplicate(self.worker, 0.0)
         self.service_name = self.worker.serve()
         return self.service_name
+
+    def _refuse_duplicate(self, node: Any, wait_s: float) -> None:
+        from sa_qd_worker.ros.worker_service import SERVICE_NAME
+
+        service = f"{self.namespace}/{SERVICE_NAME}"
+        deadline = time.monotonic() + max(0.0, wait_s)
+        while True:
+            if node.count_services(service) > 0:
+                raise DuplicateWorkerError(
+                    f"worker id {self.worker_id!r} is already in use: {service} has a server on this ROS "
+                    f"graph (ROS_DOMAIN_ID={os.environ.get('ROS_DOMAIN_ID', '0')}); two workers with one id "
+                    f"would cross-talk. Pick another --id, or leave it out (default <hostname>_<pid>)")
+            if time.monotonic() >= deadline:
+                return
+            time.sleep(0.1)
 
     def _start_children(self, ns: str, external: bool) -> None:
         from sa_qd_assist.ros.ros_common import EXECUTOR_ENV, PARENT_PID_ENV
@@ -234,7 +292,8 @@ class WorkerStack:
 
 
 def run(args: argparse.Namespace) -> int:
-    worker_id = args.worker_id or f"w{os.getpid()}"
+    worker_id = args.worker_id or default_worker_id()
+    use_short_lease()
     bag_root = args.bag_dir or os.environ.get("SA_QD_BAG_DIR") or default_bag_dir()
     bag_dir = None if args.no_bags else Path(bag_root).resolve()
     try:
@@ -244,7 +303,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"sa-qd worker: {exc}", file=sys.stderr)
         return 2
     try:
-        service = stack.start(timeout_s=args.startup_timeout)
+        service = stack.start(timeout_s=args.startup_timeout, id_check_s=args.id_check)
     except (RuntimeError, KeyboardInterrupt) as exc:
         print(f"sa-qd worker: {exc}", file=sys.stderr)
         stack.close()
