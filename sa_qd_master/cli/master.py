@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import argparse
+import logging
+import signal
 import sys
 import time
 from pathlib import Path
@@ -27,6 +29,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     add_transport_arguments(p, default="ros")
     p.add_argument("--no-plots", action="store_true", help="skip heatmap.png / qd_score.png")
     p.add_argument("--quiet", action="store_true", help="no progress line or summary")
+    p.add_argument("--progress-every", type=float, default=10.0, metavar="S",
+                   help="a progress line every S seconds when stderr is not a terminal (and on /rosout) "
+                        "(default 10)")
 
 
 def _default_out(cfg) -> Path:
@@ -59,14 +64,32 @@ def run(args: argparse.Namespace) -> int:
 
     from sa_qd_master.runs.search_loop import run_search
 
+    # Messages of the master (workers joining / leaving, re-sends) on stderr, and over ROS on /rosout.
+    log = logging.getLogger("sa_qd_master")
+    log.setLevel(logging.INFO)
+    stderr_handler = logging.StreamHandler(sys.stderr)
+    stderr_handler.setFormatter(logging.Formatter("[sa-qd master %(asctime)s] %(levelname)s: %(message)s",
+                                                  "%H:%M:%S"))
+    stderr_handler.setLevel(logging.WARNING if args.quiet else logging.INFO)
+    handlers: list[logging.Handler] = [stderr_handler]
+    log.addHandler(stderr_handler)
     try:
         evaluator = make_evaluator(args, cfg)
     except RuntimeError as exc:
+        log.removeHandler(stderr_handler)
         print(f"sa-qd master: {exc}", file=sys.stderr)
         return 1
+    sink = None
+    if hasattr(evaluator, "rosout_handler"):  # the ROS transport: also on /rosout
+        handlers.append(evaluator.rosout_handler())
+        log.addHandler(handlers[-1])
+        sink = evaluator.rosout
+    # SIGTERM (docker stop, tini) ends the search like Ctrl-C: resumable, with the message below.
+    previous_term = signal.signal(signal.SIGTERM, signal.default_int_handler)
     try:
         summary = run_search(None if args.resume and cfg is None else cfg, evaluator, run_dir,
-                             resume=bool(args.resume), progress=not args.quiet, plots=not args.no_plots)
+                             resume=bool(args.resume), progress=not args.quiet, plots=not args.no_plots,
+                             progress_every_s=args.progress_every, progress_sink=sink)
     except KeyboardInterrupt:
         print(f"sa-qd master: interrupted; continue with: sa-qd master --resume {run_dir}", file=sys.stderr)
         return 130
@@ -74,6 +97,9 @@ def run(args: argparse.Namespace) -> int:
         print(f"sa-qd master: {exc}", file=sys.stderr)
         return 1
     finally:
+        signal.signal(signal.SIGTERM, previous_term)
+        for handler in handlers:
+            log.removeHandler(handler)
         close = getattr(evaluator, "close", None)
         if close is not None:
             close()

@@ -9,7 +9,14 @@ again, with the same evaluation id and scenario, to another worker (a timed-out 
 benched for ``bench_s`` before it gets work again). Answers from another run id, for an id
 not in flight, or arriving after their request was re-sent are dropped.
 
+A worker is dropped (its requests re-sent) as soon as the graph shows it gone: its service
+left the graph, or its client, once ready, stayed not ready for ``gone_after_s`` (both read
+every ``discovery_period_s``). A killed worker leaves the graph when its DDS lease expires
+(workers use a 3 s lease, ``sa_qd_worker/config/fastdds_lease.xml``), long before
+``request_timeout_s``.
+
 Everything runs on a private rclpy context spun from :meth:`poll` (no background thread).
+:meth:`rosout` / :meth:`rosout_handler` publish the master's messages on ``/rosout``.
 """
 
 from __future__ import annotations
@@ -47,6 +54,8 @@ class _Worker:
     in_flight: set[int] = field(default_factory=set)
     benched_until: float = 0.0
     answered: int = 0
+    was_ready: bool = False
+    unready_since: float | None = None
 
 
 class RosDispatcher:
@@ -59,11 +68,13 @@ class RosDispatcher:
         max_attempts: sends of one evaluation before it is reported failed (ok=False).
         discovery_period_s: how often the graph is re-read [s].
         node_name: name of the master's node.
+        gone_after_s: a worker whose service was ready and is not for this long is dropped [s].
     """
 
     def __init__(self, *, in_flight_per_worker: int = 2, request_timeout_s: float = 60.0,
                  bench_s: float | None = None, max_attempts: int = 5,
-                 discovery_period_s: float = 0.5, node_name: str = "sa_qd_master") -> None:
+                 discovery_period_s: float = 0.5, node_name: str = "sa_qd_master",
+                 gone_after_s: float = 1.0) -> None:
         if in_flight_per_worker < 1:
             raise ValueError(f"in_flight_per_worker: expected >= 1, got {in_flight_per_worker}")
         if request_timeout_s <= 0:
@@ -81,6 +92,7 @@ class RosDispatcher:
         self.bench_s = float(bench_s if bench_s is not None else 2 * request_timeout_s)
         self.max_attempts = int(max_attempts)
         self.discovery_period_s = float(discovery_period_s)
+        self.gone_after_s = float(gone_after_s)
         self._ctx = Context()
         rclpy.init(context=self._ctx, signal_handler_options=SignalHandlerOptions.NO)
         self.node = rclpy.create_node(f"{node_name}_{os.getpid()}", context=self._ctx)
@@ -93,6 +105,7 @@ class RosDispatcher:
         self._last_discovery = 0.0
         self.resent = 0
         self.dropped = 0
+        self._rosout = None
 
     # -- discovery -------------------------------------------------------------------
     def _discover(self, *, force: bool = False) -> None:
@@ -112,8 +125,18 @@ class RosDispatcher:
                 client = self.node.create_client(self._srv_type, service, qos_profile=SERVICE_QOS)
                 self.workers[wid] = _Worker(wid, service, client)
                 _LOG.info("worker %s joined (%s)", wid, service)
+                if self.node.count_services(service) > 1:
+                    _LOG.warning("worker id %s is served by %d servers: two workers with one id cross-talk",
+                                 wid, self.node.count_services(service))
         for wid in [w for w in self.workers if w not in found]:
             self._drop_worker(self.workers[wid], "left the graph")
+        for w in list(self.workers.values()):
+            if w.client.service_is_ready():
+                w.was_ready, w.unready_since = True, None
+            elif w.was_ready:
+                w.unready_since = w.unready_since or now
+                if now - w.unready_since >= self.gone_after_s:
+                    self._drop_worker(w, f"not ready for {now - w.unready_since:.1f} s")
 
     def _drop_worker(self, w: _Worker, why: str) -> None:
         _LOG.warning("worker %s %s; re-sending its %d request(s)", w.worker_id, why, len(w.in_flight))
@@ -226,6 +249,31 @@ class RosDispatcher:
             if len(self._free_slots()) >= n:
                 break
         return len(self._free_slots())
+
+    def rosout(self, text: str, level: int = logging.INFO, *, name: str = "") -> None:
+        """Publish ``text`` on ``/rosout`` (rcl_interfaces/msg/Log) as the master's node."""
+        from rcl_interfaces.msg import Log
+        from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+
+        if self._rosout is None:
+            self._rosout = self.node.create_publisher(Log, "/rosout", QoSProfile(
+                depth=1000, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL))
+        msg = Log(level=max(10, min(50, 10 * (int(level) // 10))), name=name or self.node.get_name(), msg=text)
+        msg.stamp = self.node.get_clock().now().to_msg()
+        self._rosout.publish(msg)
+
+    def rosout_handler(self, level: int = logging.INFO) -> logging.Handler:
+        """A logging handler publishing every record on ``/rosout`` (see :meth:`rosout`)."""
+        dispatcher = self
+
+        class _Rosout(logging.Handler):
+            def emit(self, record: logging.LogRecord) -> None:
+                try:
+                    dispatcher.rosout(self.format(record), record.levelno)
+                except Exception:  # the context may be shut down; never fail the search for a log line
+                    self.handleError(record)
+
+        return _Rosout(level)
 
     def close(self) -> None:
         try:

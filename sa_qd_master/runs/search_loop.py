@@ -32,6 +32,7 @@ import sys
 import time
 import uuid
 from collections import deque
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import IO, Any
@@ -120,7 +121,8 @@ class _Loop:
     """State of one run_search session (kept out of run_search for readability)."""
 
     def __init__(self, config: RunConfig, evaluator: Evaluator, rd: RunDir, *, progress: bool,
-                 poll_timeout_s: float, stream: IO[str] | None) -> None:
+                 poll_timeout_s: float, stream: IO[str] | None, progress_every_s: float = 10.0,
+                 progress_sink: Callable[[str], None] | None = None) -> None:
         self.config = config
         self.evaluator = evaluator
         self.rd = rd
@@ -140,7 +142,8 @@ class _Loop:
         self.last_checkpoint = 0
         self.show_progress = progress
         self.bar = ProgressLine(total=config.evaluations, stream=stream,
-                               enabled=None if progress else False)
+                               enabled=None if progress else False, interval_s=progress_every_s,
+                               sink=progress_sink)
 
     # --- setup ---------------------------------------------------------------------
 
@@ -375,6 +378,8 @@ def run_search(
     poll_timeout_s: float = 0.1,
     stream: IO[str] | None = None,
     plots: bool = True,
+    progress_every_s: float = 10.0,
+    progress_sink: Callable[[str], None] | None = None,
 ) -> Summary:
     """Run (or resume) a search until its budget is recorded.
 
@@ -385,10 +390,13 @@ def run_search(
         evaluator: The evaluation pool (not closed here).
         run_dir: Run directory; must not hold a run unless ``resume``.
         resume: Continue the run in ``run_dir`` from its checkpoint and log.
-        progress: Show a progress line on a TTY and print the final summary line.
+        progress: Show progress (a live line on a TTY, a line every ``progress_every_s`` otherwise)
+            and print the final summary line.
         poll_timeout_s: ``evaluator.poll`` timeout [s].
         stream: Where progress/summary go (default stderr).
         plots: Write ``heatmap.png`` and ``qd_score.png`` at the end.
+        progress_every_s: Period of the progress lines (without a TTY, and to the sink) [s].
+        progress_sink: Also gets each progress line and the summary line (e.g. ``/rosout``).
 
     Returns:
         The :class:`Summary`.
@@ -415,7 +423,7 @@ def run_search(
     elif config is None:
         raise ValueError("config: expected a RunConfig for a new run, got None")
     loop = _Loop(config, evaluator, rd, progress=progress, poll_timeout_s=poll_timeout_s,
-                 stream=stream)
+                 stream=stream, progress_every_s=progress_every_s, progress_sink=progress_sink)
     try:
         if resume:
             loop.start_resume()
@@ -430,4 +438,6 @@ def run_search(
     if progress:
         out = stream if stream is not None else sys.stderr
         print(summary.line(), file=out, flush=True)
+        if progress_sink is not None:
+            progress_sink(summary.line())
     return summary
