@@ -102,7 +102,9 @@ def test_master_killed_and_resumed(ros_group, tmp_path):
 def test_worker_joining_mid_run_gets_work(ros_group, tmp_path):
     _worker(ros_group, "a", tmp_path, "--no-bags")
     out = tmp_path / "run"
-    k = 120  # at 20 Hz one worker needs ~20 s: the late one (start + discovery ~5 s) joins in time
+    # At 20 Hz one worker does ~15 evaluations/s here (measured); the late one needs ~5 s to start
+    # (imports, the 2 s duplicate-id check, discovery): 300 evaluations leave it time to join.
+    k = 300
     master = _master(ros_group, out, "--algorithm", "random", "--space", "distance-variation", "--evaluations",
                      str(k), "--seed", "4", "--rate", "20", *SMALL, wait=1)
     deadline = time.monotonic() + 120
