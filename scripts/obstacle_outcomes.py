@@ -1,0 +1,53 @@
+#!/usr/bin/env python3
+"""Outcome classes of the obstacle study's policies on random layouts (and the in-line case).
+
+Usage: python scripts/obstacle_outcomes.py [--n 100] [--seed 0] [--policies P ...]
+
+Layouts: the study's geometry (sa_qd_master.search.spaces.OBSTACLE_*), goal x and obstacle x
+uniform in [0, 0.25], disturbances uniform in [-0.05, 0.05], from numpy default_rng(seed);
+plus the goal straight behind the sphere, in line with the start, with an optimal user.
+"""
+
+from __future__ import annotations
+
+import argparse
+import collections
+
+import numpy as np
+
+from sa_qd_assist.core import frame
+from sa_qd_assist.core.scenario import Obstacle, Scenario
+from sa_qd_master.search import spaces
+from sa_qd_worker.sim.episode import run_episode
+
+
+def layouts(n: int, seed: int) -> list[Scenario]:
+    rng = np.random.default_rng(seed)
+    out = []
+    for _ in range(n):
+        gx, ox = rng.uniform(0, 0.25, 2)
+        out.append(Scenario(goals=((float(gx), spaces.OBSTACLE_GOAL_Y),), human_goal=0,
+                            disturbances=tuple(float(v) for v in rng.uniform(-0.05, 0.05, 5)),
+                            obstacle=Obstacle(x=float(ox), y=spaces.OBSTACLE_Y, radius=spaces.OBSTACLE_RADIUS)))
+    return out
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--n", type=int, default=100)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--policies", nargs="+", default=["ho", "blend-timid", "blend-aggressive", "ho-wrap",
+                                                     "blend-timid-paper", "blend-timid-direct"])
+    args = p.parse_args()
+    x = frame.MID_X
+    behind = Scenario(goals=((x, spaces.OBSTACLE_GOAL_Y),), human_goal=0, disturbances=(0.0,) * 5,
+                      obstacle=Obstacle(x=x, y=spaces.OBSTACLE_Y, radius=spaces.OBSTACLE_RADIUS))
+    scs = layouts(args.n, args.seed)
+    for pol in args.policies:
+        b = run_episode(behind, pol)
+        counts = collections.Counter(run_episode(s, pol).outcome for s in scs)
+        print(f"{pol:20s} in line: {b.outcome} ({b.assessment:.2f} s) | {args.n} random: {dict(counts)}")
+
+
+if __name__ == "__main__":
+    main()
