@@ -23,7 +23,10 @@ def _bag_hashes(path: Path) -> dict[str, list[str]]:
 
     out: dict[str, list[str]] = defaultdict(list)
     for topic, _, _, raw in read_messages(path, deserialize=False):
-        out[topic].append(hashlib.sha256(raw).hexdigest())
+        # DDS pads a serialized message to 4-byte alignment on the wire (measured: a result
+        # ending with a string of odd length arrives with one zero byte more than rclpy's
+        # serialize_message wrote to the bag); the content is the same
+        out[topic].append(hashlib.sha256(raw + b"\0" * (-len(raw) % 4)).hexdigest())
     return dict(out)
 
 
