@@ -39,6 +39,9 @@ __all__ = ["BAG_FORMAT", "SERVICE_NAME", "PolicySetter", "WorkerNode", "latency_
 SERVICE_NAME = "evaluate"
 #: Poll period for new requests while idle [s].
 POLL_PERIOD_S = 0.005
+#: Back-pressure: at most this many requests taken (answered or refused) per poll; the
+#: rest stay in the service's queue (``SERVICE_QOS`` depth) for the next tick.
+MAX_REQUESTS_PER_POLL = 200
 
 #: ``set_policy(name, done)``: switch the assistance node to ``name``, then call
 #: ``done(None)`` or ``done(reason)`` (possibly from a later callback).
@@ -87,6 +90,7 @@ class WorkerNode(Node):
         # entities a node has when it is added).
         self._timer = self.create_timer(POLL_PERIOD_S, self._poll, clock=steady_clock())
         self._job: _Job | None = None
+        self._polling = False
         self.evaluations = 0
         self.last_bag_stats: dict[str, float] = {}
 
@@ -106,18 +110,35 @@ class WorkerNode(Node):
 
     # --- request cycle: poll -> validate -> [policy] -> episode -> reply --------------------
     def _poll(self) -> None:
-        if self._job is not None or self.service is None:
-            return
-        with self.service.handle:
-            request, header = self.service.handle.service_take_request(self.service.srv_type.Request)
-        if header is None:
-            return
-        self._timer.cancel()
-        self._job = job = _Job(request, header, time.perf_counter())
+        """Take queued requests until one starts an episode, the queue is empty, or
+        :data:`MAX_REQUESTS_PER_POLL` were handled (the rest wait for the next tick, so the
+        executor keeps serving the episode topics under a flood). Iterative: a refusal
+        answers its request and the loop takes the next one, never by recursion."""
+        if self._polling:
+            return  # called from inside the loop (a synchronous reply): the loop goes on
+        self._polling = True
         try:
-            self._validate(job)
-        except Exception as exc:  # one bad evaluation must never take the service down
-            self._fail(job, f"internal worker error: {exc!r}")
+            for _ in range(MAX_REQUESTS_PER_POLL):
+                if self._job is not None or self.service is None:
+                    return
+                try:
+                    with self.service.handle:
+                        request, header = self.service.handle.service_take_request(self.service.srv_type.Request)
+                except Exception as exc:  # a request that cannot be deserialised: drop it, keep serving
+                    self.get_logger().error(f"cannot take a request: {exc!r}")
+                    continue
+                if header is None:
+                    return
+                self._timer.cancel()
+                self._job = job = _Job(request, header, time.perf_counter())
+                try:
+                    self._validate(job)
+                except Exception as exc:  # one bad evaluation must never take the service down
+                    self._fail(job, f"internal worker error: {exc!r}")
+        finally:
+            self._polling = False
+            if self._job is None:
+                self._timer.reset()
 
     def _validate(self, job: _Job) -> None:
         req = job.request
@@ -221,11 +242,13 @@ class WorkerNode(Node):
         res.wall_time = time.perf_counter() - job.t0
         try:
             self.service.send_response(job.response, job.header)
+        except Exception as exc:  # the client is gone, or the answer cannot be sent: keep serving
+            self.get_logger().error(f"cannot answer evaluation {job.request.evaluation_id}: {exc!r}")
         finally:
             self.evaluations += 1
             self._job = None
             self._timer.reset()
-        self._poll()  # the next queued request, without waiting for the timer
+        self._poll()  # the next queued request without waiting for the timer (a no-op inside the loop)
 
 
 def latency_stats(latencies_s: list[float]) -> dict[str, float]:
