@@ -36,11 +36,11 @@ def _fastdds_shm_files() -> set[str]:
         return set()
 
 
-def _mapped_shm_files() -> set[str]:
-    """Names of /dev/shm files that some live process maps or holds open."""
+def _mapped_shm_files(pids: set[int] | None = None) -> set[str]:
+    """Names of /dev/shm files that some live process (of ``pids``, default any) maps or holds open."""
     used: set[str] = set()
     for proc in Path("/proc").iterdir():
-        if not proc.name.isdigit():
+        if not proc.name.isdigit() or (pids is not None and int(proc.name) not in pids):
             continue
         try:
             for line in (proc / "maps").read_text().splitlines():
@@ -53,6 +53,27 @@ def _mapped_shm_files() -> set[str]:
         except OSError:
             continue
     return used
+
+
+def _group_members(leaders: set[int]) -> set[int]:
+    """Pids of the live processes whose process group is led by one of ``leaders``."""
+    out: set[int] = set()
+    for proc in Path("/proc").iterdir():
+        if proc.name.isdigit():
+            try:
+                if int((proc / "stat").read_text().rsplit(")", 1)[1].split()[2]) in leaders:
+                    out.add(int(proc.name))
+            except (OSError, ValueError, IndexError):
+                continue
+    return out | leaders
+
+
+def shm_files_of(pids: set[int]) -> set[str]:
+    """The Fast DDS shared-memory files (and their ``_el`` / ``sem.*_mutex`` companions) that the
+    processes ``pids`` or their process groups map or hold open now; nothing machine-global."""
+    names = {n for n in _mapped_shm_files(_group_members(set(pids)))
+             if "fastrtps" in n or "fast_datasharing" in n}
+    return names | {n + "_el" for n in names} | {f"sem.{n}_mutex" for n in names}
 
 
 class RosProcessGroup:
@@ -151,11 +172,13 @@ class RosProcessGroup:
         return rc
 
     def stop(self) -> None:
-        """End every process of the group and remove its leftover shared-memory files."""
+        """End every process of the group and remove its leftover shared-memory files (those
+        its processes mapped, and those that appeared while it ran, unless a live process maps them)."""
+        own = shm_files_of({p.pid for p in self.processes if p.poll() is None})
         for proc in reversed(self.processes):
             self.end(proc)
         self.processes.clear()
-        new = _fastdds_shm_files() - self._shm_before
+        new = ((_fastdds_shm_files() - self._shm_before) | own) & {p.name for p in SHM_DIR.glob("*")}
         if new:
             used = _mapped_shm_files()
             for name in new - used:

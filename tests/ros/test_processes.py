@@ -7,7 +7,7 @@ import time
 
 import pytest
 
-from sa_qd_worker.ros.processes import RosProcessGroup, _fastdds_shm_files
+from sa_qd_worker.ros.processes import SHM_DIR, RosProcessGroup, _mapped_shm_files, shm_files_of
 
 NODE = """
 import rclpy, sys
@@ -22,27 +22,37 @@ rclpy.spin(n)
 
 
 @pytest.mark.ros
-@pytest.mark.parametrize("stubborn", [False, True], ids=["sigint", "ignores-sigint-and-sigterm"])
-def test_group_ends_processes_and_cleans_shm(tmp_path, stubborn):
+@pytest.mark.parametrize("stubborn,foreign", [(False, False), (True, False), (False, True)],
+                         ids=["sigint", "ignores-sigint-and-sigterm", "other-ros-processes-on-the-machine"])
+def test_group_ends_processes_and_cleans_shm(tmp_path, stubborn, foreign):
     code = NODE
     if stubborn:
         code = "import signal\nsignal.signal(signal.SIGINT, signal.SIG_IGN)\n" \
                "signal.signal(signal.SIGTERM, signal.SIG_IGN)\n" + NODE.replace(
                    "rclpy.spin(n)", "import time\nwhile True: time.sleep(1)")
-    before = _fastdds_shm_files()
     group = RosProcessGroup(log_dir=tmp_path / "log")
     assert group.env["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "LOCALHOST"
     assert 1 <= group.domain_id <= 100
     procs = [group.python("-c", code, name=f"n{i}") for i in range(2)]
+    other = RosProcessGroup(log_dir=tmp_path / "other")  # somebody else's ROS process, alive throughout
+    if foreign:
+        assert other.python("-c", NODE, name="foreign").stdout.readline().strip() == b"up"
     for p in procs:
         assert p.stdout.readline().strip() == b"up"
     pids = [p.pid for p in procs]
+    # Only what these processes map (by pid), never the machine's /dev/shm as a whole: other
+    # ROS processes on this machine may create and remove files meanwhile (issue 15.8).
+    deadline = time.monotonic() + 10
+    while not (own := shm_files_of(set(pids))) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert own, "the nodes map Fast DDS shared-memory files"
     group.stop()
     for pid in pids:
         with pytest.raises(ProcessLookupError):
             os.kill(pid, 0)
     time.sleep(0.1)
-    leftover = _fastdds_shm_files() - before
+    leftover = {n for n in own if (SHM_DIR / n).exists()} - _mapped_shm_files()
+    other.stop()
     assert not leftover, leftover
     assert any((tmp_path / "log").iterdir()), "the processes logged into the group's log dir"
 
