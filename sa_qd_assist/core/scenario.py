@@ -76,7 +76,10 @@ def _number(value: Any, field: str) -> float:
     """``value`` as a finite float; ints and floats accepted, bools and strings refused."""
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
         raise ScenarioError(f"{field}: expected a number, got {type(value).__name__} {value!r}")
-    out = float(value)
+    try:
+        out = float(value)
+    except OverflowError:
+        raise ScenarioError(f"{field}: {type(value).__name__} too large for a float") from None
     if not math.isfinite(out):
         raise ScenarioError(f"{field}: {out} is not finite")
     return out
@@ -254,11 +257,17 @@ class Scenario:
         Raises:
             ScenarioError: invalid JSON or an invalid scenario.
         """
+        from sa_qd_assist.core.bounded_json import loads_bounded
+
         try:
-            d = json.loads(text)
-        except json.JSONDecodeError as exc:
-            raise ScenarioError(f"scenario: invalid JSON: {exc}") from exc
+            d = loads_bounded(text, what="scenario", max_chars=MAX_SCENARIO_FILE_BYTES)
+        except ValueError as exc:
+            raise ScenarioError(str(exc)) from None
         return cls.from_dict(d)
+
+
+#: Largest scenario file read (a scenario is a few hundred bytes).
+MAX_SCENARIO_FILE_BYTES = 1 << 20
 
 
 def load_scenario(path: str | PathLike[str]) -> Scenario:
@@ -268,15 +277,14 @@ def load_scenario(path: str | PathLike[str]) -> Scenario:
         ScenarioError: the file cannot be read, is not valid JSON, or is an invalid
             scenario; the message starts with the file's path.
     """
+    from sa_qd_assist.core.bounded_json import load_file_bounded
+
     try:
-        with open(path, encoding="utf-8") as fh:
-            text = fh.read()
-    except (OSError, UnicodeDecodeError) as exc:
+        d = load_file_bounded(path, what=f"{path}", max_bytes=MAX_SCENARIO_FILE_BYTES)
+    except OSError as exc:
         raise ScenarioError(f"{path}: cannot read scenario file: {exc}") from exc
-    try:
-        d = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise ScenarioError(f"{path}: invalid JSON: {exc}") from exc
+    except ValueError as exc:
+        raise ScenarioError(str(exc)) from None
     try:
         return Scenario.from_dict(d)
     except ScenarioError as exc:

@@ -10,6 +10,7 @@ import time
 from pathlib import Path
 
 from sa_qd_master.cli.shared_flags import add_transport_arguments, make_evaluator
+from sa_qd_worker.cli.flag_types import seconds
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -29,7 +30,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     add_transport_arguments(p, default="ros")
     p.add_argument("--no-plots", action="store_true", help="skip heatmap.png / qd_score.png")
     p.add_argument("--quiet", action="store_true", help="no progress line or summary")
-    p.add_argument("--progress-every", type=float, default=10.0, metavar="S",
+    p.add_argument("--progress-every", type=seconds(lo_open=True), default=10.0, metavar="S",
                    help="a progress line every S seconds when stderr is not a terminal (and on /rosout) "
                         "(default 10)")
 

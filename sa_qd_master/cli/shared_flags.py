@@ -11,6 +11,8 @@ import argparse
 import os
 from typing import Any
 
+from sa_qd_worker.cli.flag_types import count, seconds
+
 __all__ = ["TRANSPORTS", "add_transport_arguments", "make_evaluator"]
 
 TRANSPORTS = ("local", "ros")
@@ -22,10 +24,11 @@ def add_transport_arguments(p: argparse.ArgumentParser, *, default: str) -> None
     p.add_argument("--transport", choices=TRANSPORTS, default=default,
                    help=f"{default} (default) or {other}; local: in-process pool, no ROS; "
                         "ros: ROS 2 workers on this domain")
-    p.add_argument("--procs", type=int, default=None, help="local transport: processes (default: cores; 0 = serial)")
-    p.add_argument("--wait-workers", type=int, default=1, metavar="N",
+    p.add_argument("--procs", type=count(0, 1024), default=None,
+                   help="local transport: processes (default: cores; 0 = serial)")
+    p.add_argument("--wait-workers", type=count(0, 10000), default=1, metavar="N",
                    help="ros transport: wait for N workers before starting (default 1)")
-    p.add_argument("--wait-timeout", type=float, default=60.0, metavar="S",
+    p.add_argument("--wait-timeout", type=seconds(), default=60.0, metavar="S",
                    help="ros transport: how long to wait for them [s]")
 
 

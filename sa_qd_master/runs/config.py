@@ -42,6 +42,7 @@ from typing import Any
 from sa_qd_assist.policies.registry import POLICY_NAMES
 from sa_qd_master.search import registry, spaces
 from sa_qd_master.search.base import SearchBase
+from sa_qd_worker.sim.episode import RATE_LIMITS_HZ
 from sa_qd_worker.sim.human_model import ADVANCE_RULES, DEFAULT_ADVANCE_RULE
 
 __all__ = [
@@ -67,6 +68,11 @@ POLICIES = POLICY_NAMES
 SIMS = ("kinematic", "dynamic")
 RANKERS = ("imp", "2imp", "obj", "2obj", "rd", "2rd")
 RESTARTS = ("bipop", "ipop")
+
+
+#: Bounds of [dispatch]: a worker's service queue holds 1000 requests; a day per request at most.
+MAX_IN_FLIGHT_PER_WORKER = 100
+MAX_REQUEST_TIMEOUT_S = 86400.0
 
 
 class ConfigError(ValueError):
@@ -232,9 +238,10 @@ class DispatchSettings(_Section):
     max_retries: int = _f(3, "int", "re-dispatches of a failed evaluation before aborting")
 
     def __post_init__(self) -> None:
-        _require(self.in_flight_per_worker >= 1, "dispatch.in_flight_per_worker", "int >= 1",
-                 self.in_flight_per_worker)
-        _require(self.request_timeout_s > 0, "dispatch.request_timeout_s", "float > 0",
+        _require(1 <= self.in_flight_per_worker <= MAX_IN_FLIGHT_PER_WORKER, "dispatch.in_flight_per_worker",
+                 f"int in [1, {MAX_IN_FLIGHT_PER_WORKER}]", self.in_flight_per_worker)
+        _require(math.isfinite(self.request_timeout_s) and 0 < self.request_timeout_s <= MAX_REQUEST_TIMEOUT_S,
+                 "dispatch.request_timeout_s", f"float in (0, {MAX_REQUEST_TIMEOUT_S:g}] [s]",
                  self.request_timeout_s)
         _require(self.max_retries >= 0, "dispatch.max_retries", "int >= 0", self.max_retries)
 
@@ -323,9 +330,10 @@ class RunConfig:
                  "int >= 1", self.evaluations)
         _require(isinstance(self.seed, int) and self.seed >= 0, "seed", "int >= 0", self.seed)
         _require(self.policy in POLICIES, "policy", f"one of {list(POLICIES)}", self.policy)
-        _require(self.rate_hz is None or (isinstance(self.rate_hz, (int, float))
-                                          and self.rate_hz > 0),
-                 "rate_hz", "float > 0 or omitted", self.rate_hz)
+        lo_hz, hi_hz = RATE_LIMITS_HZ
+        _require(self.rate_hz is None or (isinstance(self.rate_hz, (int, float)) and not isinstance(self.rate_hz, bool)
+                                          and lo_hz <= self.rate_hz <= hi_hz),
+                 "rate_hz", f"a rate in [{lo_hz:g}, {hi_hz:g}] Hz (the workers' limits) or omitted", self.rate_hz)
         _require(self.sim in SIMS, "sim", f"one of {list(SIMS)}", self.sim)
         _require(self.advance_rule in ADVANCE_RULES, "advance_rule", f"one of {list(ADVANCE_RULES)}",
                  self.advance_rule)

@@ -28,6 +28,7 @@ Obstacle encoding: ``params = (g_x, o_x, d1, ..., d5)``; the goal's y, the obsta
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
@@ -71,6 +72,9 @@ OBSTACLE_Y: float = -0.03
 OBSTACLE_RADIUS: float = 0.07
 
 SPACE_NAMES = ("distance-rationality", "distance-variation", "obstacle")
+
+#: Most archive cells a space may have (pyribs allocates every cell up front).
+MAX_CELLS = 10**7
 
 # Measure axes of each space, in axis order; their default (low, high, bins) are the
 # one table's, sa_qd_assist.core.measures.MEASURE_SPECS.
@@ -388,6 +392,10 @@ def make_space(
             lo, hi = float(r[0]), float(r[1])
         b = bins.get(m_name, b)
         measures.append(MeasureSpec(m_name, lo, hi, b))
+    cells = math.prod(m.bins for m in measures)
+    if cells > MAX_CELLS:
+        raise ValueError(f"measures.*.bins: {' x '.join(str(m.bins) for m in measures)} = {cells} archive cells "
+                         f"(at most {MAX_CELLS:.0e}; lower some measures.<name>.bins)")
     if name == "obstacle":
         encoding: ParamEncoding = ObstacleEncoding(
             goal_y=goal_y, obstacle_y=obstacle_y, obstacle_radius=obstacle_radius

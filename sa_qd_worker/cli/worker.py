@@ -22,6 +22,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+from sa_qd_worker.cli.flag_types import seconds
 from sa_qd_worker.ros.bag import default_bag_dir
 from sa_qd_worker.ros.request_options import ASSIST_CHOICES
 
@@ -62,11 +63,25 @@ def default_worker_id(host: str | None = None, pid: int | None = None) -> str:
     return f"{host}_{os.getpid() if pid is None else pid}"
 
 
+def check_writable_dir(path: Path, flag: str) -> None:
+    """Create ``path`` if needed and check that files can be made in it.
+
+    Raises:
+        ValueError: it cannot (names the flag and the reason)."""
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        probe = path / f".sa-qd-write-check-{os.getpid()}"
+        probe.write_bytes(b"")
+        probe.unlink()
+    except OSError as exc:
+        raise ValueError(f"{flag} {path}: not a writable directory ({exc.strerror or exc})") from None
+
+
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--id", dest="worker_id", default=None,
                    help="worker id (letters, digits, _); default <hostname>_<pid>. Service: <prefix>/<id>/evaluate; "
                         "refused when another worker already serves it")
-    p.add_argument("--id-check", type=float, default=DEFAULT_ID_CHECK_S, metavar="S",
+    p.add_argument("--id-check", type=seconds(), default=DEFAULT_ID_CHECK_S, metavar="S",
                    help=f"look this long for another worker with this id before starting [s] "
                         f"(default {DEFAULT_ID_CHECK_S:g}; 0: only the check before serving)")
     p.add_argument("--assist", choices=ASSIST_CHOICES, default="ho",
@@ -83,7 +98,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--prefix", default=None, help="namespace prefix (default /sa_qd/workers)")
     p.add_argument("--executor", choices=EXECUTORS, default=DEFAULT_EXECUTOR,
                    help=f"rclpy executor of the worker process (default {DEFAULT_EXECUTOR}: measured faster)")
-    p.add_argument("--startup-timeout", type=float, default=30.0,
+    p.add_argument("--startup-timeout", type=seconds(lo_open=True), default=30.0,
                    help="seconds to wait for the nodes to connect [s]")
     p.add_argument("--ros-args", dest="ros_args", nargs=argparse.REMAINDER, default=[],
                    help="ROS arguments for every node (remapping -r, parameters -p)")
@@ -297,6 +312,8 @@ def run(args: argparse.Namespace) -> int:
     bag_root = args.bag_dir or os.environ.get("SA_QD_BAG_DIR") or default_bag_dir()
     bag_dir = None if args.no_bags else Path(bag_root).resolve()
     try:
+        if bag_dir is not None:
+            check_writable_dir(bag_dir, "--bag-dir")
         stack = WorkerStack(worker_id=worker_id, assist=args.assist, nodes=args.nodes, bag_dir=bag_dir,
                             sim=args.sim, ros_args=args.ros_args, prefix=args.prefix, executor=args.executor)
     except ValueError as exc:

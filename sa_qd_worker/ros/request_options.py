@@ -19,17 +19,23 @@ advance_rule       reference-near  the simulated user's waypoint-advance rule (s
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass
 from typing import Any
 
+from sa_qd_assist.core.bounded_json import loads_bounded
 from sa_qd_assist.policies.registry import POLICY_NAMES
 from sa_qd_worker.ros.bag import COMPRESSIONS
-from sa_qd_worker.sim.episode import DEFAULT_RATE_HZ, SIM_MODES
+from sa_qd_worker.sim.episode import DEFAULT_RATE_HZ, RATE_LIMITS_HZ, SIM_MODES
 from sa_qd_worker.sim.human_model import ADVANCE_RULES, DEFAULT_ADVANCE_RULE
 
-__all__ = ["ASSIST_CHOICES", "EvaluationOptions", "parse_options", "resolve_policy"]
+__all__ = ["ASSIST_CHOICES", "MAX_OPTIONS_CHARS", "MAX_RUN_ID_CHARS", "EvaluationOptions", "check_run_id",
+           "parse_options", "resolve_policy"]
+
+#: Longest ``options_json`` accepted (the full set of options is ~200 characters).
+MAX_OPTIONS_CHARS = 4096
+#: Longest ``run_id`` accepted (the master's are 12 hex digits).
+MAX_RUN_ID_CHARS = 64
 
 #: What a worker can run: one of the policies in its own assistance node, or ``external``.
 ASSIST_CHOICES: tuple[str, ...] = (*POLICY_NAMES, "external")
@@ -57,11 +63,31 @@ def _positive(d: dict[str, Any], key: str, lo: float = 0.0, hi: float = math.inf
     if key not in d:
         return
     v = d[key]
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-        raise ValueError(f"options_json.{key}: expected a number, got {v!r}")
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(float(v)):
+        raise ValueError(f"options_json.{key}: expected a finite number, got {_short(v)}")
     if v > hi or v < lo or (lo_open and v == lo):
         raise ValueError(f"options_json.{key}: {v:g} outside {'(' if lo_open else '['}{lo:g}, {hi:g}]")
     d[key] = float(v)
+
+
+def _short(v: Any) -> str:
+    text = repr(v)
+    return text if len(text) <= 40 else f"{text[:20]}...({len(text)} characters)"
+
+
+def check_run_id(run_id: str) -> str:
+    """A request's ``run_id``: at most :data:`MAX_RUN_ID_CHARS` of ``A-Z a-z 0-9 _ . -``
+    (it names the bag folder), not starting with ``.``.
+
+    Raises:
+        ValueError: anything else (names the field).
+    """
+    if len(run_id) > MAX_RUN_ID_CHARS:
+        raise ValueError(f"run_id: {len(run_id)} characters (at most {MAX_RUN_ID_CHARS})")
+    if run_id.startswith(".") or not all(c.isascii() and (c.isalnum() or c in "_.-") for c in run_id):
+        raise ValueError(f"run_id: expected letters, digits, '_', '.', '-' (not starting with '.'), "
+                         f"got {_short(run_id)}")
+    return run_id
 
 
 def parse_options(text: str) -> EvaluationOptions:
@@ -73,10 +99,7 @@ def parse_options(text: str) -> EvaluationOptions:
     """
     if not text.strip():
         return EvaluationOptions()
-    try:
-        d = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise ValueError(f"options_json: invalid JSON: {exc}") from exc
+    d = loads_bounded(text, what="options_json", max_chars=MAX_OPTIONS_CHARS)
     if not isinstance(d, dict):
         raise ValueError(f"options_json: expected a JSON object, got {type(d).__name__}")
     known = EvaluationOptions.__dataclass_fields__
@@ -85,7 +108,7 @@ def parse_options(text: str) -> EvaluationOptions:
         raise ValueError(f"options_json: unknown key(s) {', '.join(unknown)}; allowed: {', '.join(known)}")
     if d.get("rate_hz") is None:
         d.pop("rate_hz", None)
-    _positive(d, "rate_hz", 1.0, 1000.0, lo_open=False)
+    _positive(d, "rate_hz", *RATE_LIMITS_HZ, lo_open=False)
     _positive(d, "tick_timeout_s")
     _positive(d, "ready_timeout_s")
     if "sim" in d and d["sim"] not in SIM_MODES:
@@ -101,7 +124,7 @@ def parse_options(text: str) -> EvaluationOptions:
         raise ValueError(f"options_json.advance_rule: expected one of {', '.join(ADVANCE_RULES)}, "
                          f"got {d['advance_rule']!r}")
     if "policy" in d and not isinstance(d["policy"], str):
-        raise ValueError(f"options_json.policy: expected a string, got {d['policy']!r}")
+        raise ValueError(f"options_json.policy: expected a string, got {_short(d['policy'])}")
     return EvaluationOptions(**d)
 
 
@@ -119,10 +142,10 @@ def resolve_policy(requested: str, *, worker_assist: str) -> str:
         return worker_assist
     if requested not in ASSIST_CHOICES:
         raise ValueError(f"policy: expected one of {', '.join(ASSIST_CHOICES)} (or '' for the "
-                         f"worker default {worker_assist!r}), got {requested!r}")
+                         f"worker default {worker_assist!r}), got {_short(requested)}")
     if worker_assist == "external" and requested != "external":
         raise ValueError(f"policy: this worker drives an external assistance node (--assist external); "
-                         f"request 'external' or '', got {requested!r}")
+                         f"request 'external' or '', got {_short(requested)}")
     if worker_assist != "external" and requested == "external":
         raise ValueError("policy: 'external' needs a worker started with --assist external; this one runs "
                          f"its own assistance node (default {worker_assist!r})")

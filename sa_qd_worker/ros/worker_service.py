@@ -31,7 +31,7 @@ from sa_qd_msgs.msg import EvaluationResult
 from sa_qd_msgs.srv import EvaluateScenario
 from sa_qd_worker.ros.arm_node import ArmNode, EpisodeConfig
 from sa_qd_worker.ros.bag import BAG_FORMAT, EvaluationBag
-from sa_qd_worker.ros.request_options import EvaluationOptions, parse_options, resolve_policy
+from sa_qd_worker.ros.request_options import EvaluationOptions, check_run_id, parse_options, resolve_policy
 
 __all__ = ["BAG_FORMAT", "SERVICE_NAME", "PolicySetter", "WorkerNode", "latency_stats"]
 
@@ -143,6 +143,7 @@ class WorkerNode(Node):
     def _validate(self, job: _Job) -> None:
         req = job.request
         try:
+            check_run_id(req.run_id)
             job.opts = opts = parse_options(req.options_json)
             job.policy = resolve_policy(req.policy or opts.policy, worker_assist=self.assist)
             job.scenario = Scenario.from_dict(cv.scenario_dict_from_msg(req.scenario))

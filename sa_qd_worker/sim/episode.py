@@ -31,6 +31,8 @@ from sa_qd_worker.sim.rationality import rationality
 
 #: Default control rate [Hz] (see docs/rate.md for the measurement that chose it).
 DEFAULT_RATE_HZ: float = 40.0
+#: Control rates a worker accepts [Hz] (inclusive); RunConfig checks the same limits.
+RATE_LIMITS_HZ: tuple[float, float] = (1.0, 1000.0)
 #: Episode time limits [s].
 TIME_LIMIT_S: float = 10.0
 TIME_LIMIT_OBSTACLE_S: float = 15.0

@@ -36,6 +36,15 @@ def test_malformed_requests_refused_then_served(start_worker):
         not_json = make_request(good)
         not_json.options_json = "{rate_hz"
         cases.append((not_json, "options_json: invalid JSON"))
+        # Issue 15.5: these came back as "internal worker error".
+        huge_int = make_request(good)
+        huge_int.options_json = '{"rate_hz": 1' + "0" * 400 + "}"
+        cases.append((huge_int, "options_json: an integer of 401 digits"))
+        deep = make_request(good)
+        deep.options_json = '{"policy": ' + "[" * 1500 + "]" * 1500 + "}"
+        cases.append((deep, "options_json: nested 1501 levels deep"))
+        cases.append((make_request(good, run_id="r" * 300), "run_id: 300 characters (at most 64)"))
+        cases.append((make_request(good, run_id="../../x"), "run_id: expected letters"))
         for req, reason in cases:
             res = client.call(req, timeout_s=20).result
             assert not res.ok and reason in res.error, res.error
