@@ -63,10 +63,10 @@ class Run:
 
     @property
     def archive(self) -> Any:
-        if self._archive is None:
-            from sa_qd_master.search.archive import load_archive
+        if self._archive is None:  # data only: archive.npz, or the log replayed; never a pickle
+            from sa_qd_master.runs.experiments import load_run_archive
 
-            self._archive = load_archive(RunDir(self.path).archive_path)
+            self._archive = load_run_archive(RunDir(self.path), self.config)
         return self._archive
 
     def records(self) -> dict[int, EvaluationRecord]:

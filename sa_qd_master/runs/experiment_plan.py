@@ -47,7 +47,7 @@ TABLE1_ALGORITHMS = ("map-elites", "cma-es", "random", "cma-me", "cma-mae")
 #: obstacle (``blend-timid-direct``).
 OBSTACLE_POLICIES = ("ho", "blend-timid", "blend-timid-paper", "blend-timid-direct")
 PLAN_FILE = "experiment.toml"
-LOCK_FILE = ".experiment.lock"
+LOCK_FILE = ".run.lock"  # RunDir.LOCK: one lock for every writer of a run directory
 
 DEFAULTS: dict[str, dict[str, Any]] = {
     "table1": {"trials": 5, "evaluations": 10_000, "out": "runs/table1"},

@@ -19,7 +19,7 @@ several directories). Running a plan visits its trials in order:
 - an unfinished one is resumed (``run_search(..., resume=True)``);
 - a new one is started;
 - a run directory holding a different configuration, or locked by another process
-  (``.experiment.lock``, an ``flock``), is left alone and reported.
+  (``.run.lock``, the ``flock`` every writer of a run directory holds), is left alone and reported.
 
 ``<out>/experiment.toml`` records the plan: the settings and the list of trials, one
 table per experiment; ``sa-qd experiment resume <out>`` runs exactly those trials again.
@@ -28,8 +28,7 @@ table per experiment; ``sa-qd experiment resume <out>`` runs exactly those trial
 from __future__ import annotations
 
 import contextlib
-import fcntl
-import os
+import logging
 import sys
 import time
 from collections.abc import Callable, Iterator, Mapping, Sequence
@@ -44,7 +43,6 @@ from sa_qd_master.runs.evaluation_record import read_ids
 from sa_qd_master.runs.experiment_plan import (
     DEFAULTS,
     EXPERIMENTS,
-    LOCK_FILE,
     OBSTACLE_POLICIES,
     PLAN_FILE,
     TABLE1_ALGORITHMS,
@@ -61,7 +59,9 @@ from sa_qd_master.runs.experiment_plan import (
     space_label,
     write_plan,
 )
-from sa_qd_master.runs.run_dir import RunDir
+from sa_qd_master.runs.run_dir import RunDir, RunDirLockedError
+
+_LOG = logging.getLogger(__name__)
 
 #: The plan's names, re-exported: callers use this module as the one entry to experiments.
 __all__ = [
@@ -122,10 +122,11 @@ def trial_status(run_dir: str | Path, planned: RunConfig | None = None) -> Trial
     """Classify a run directory (read only).
 
     ``done``: config.toml present (and equal to ``planned`` but for dispatch settings), as
-    many distinct evaluation ids in the log as the budget, and ``archive.pkl`` written no
-    earlier than the log's last line. ``unfinished``: a checkpoint to resume from.
-    ``new``: nothing there. ``conflict``: anything else (another configuration, a log
-    without a checkpoint, unreadable files).
+    many distinct evaluation ids in the log as the budget, and ``archive.npz`` (or an older
+    version's ``archive.pkl``, never read) written no earlier than the log's last line.
+    ``unfinished``: a log or checkpoint to resume from (the log alone rebuilds the run).
+    ``new``: nothing there. ``conflict``: anything else (another configuration, unreadable
+    files).
     """
     rd = RunDir(run_dir)
     if not rd.has_run():
@@ -142,47 +143,54 @@ def trial_status(run_dir: str | Path, planned: RunConfig | None = None) -> Trial
         n = len(read_ids(rd.log_path))
     except (ValueError, OSError) as exc:
         return TrialStatus("conflict", detail=f"unreadable evaluations.jsonl: {exc}")
-    if (n >= stored.evaluations and rd.archive_path.exists()
-            and rd.archive_path.stat().st_mtime >= rd.log_path.stat().st_mtime):
+    archives = [a for a in (rd.archive_path, rd.path / "archive.pkl") if a.exists()]
+    if (n >= stored.evaluations and archives and rd.log_path.exists()
+            and max(a.stat().st_mtime for a in archives) >= rd.log_path.stat().st_mtime):
         return TrialStatus("done", n)
-    if not rd.checkpoint_path.exists():
-        if n == 0:
-            return TrialStatus("new", 0, detail="config.toml without a checkpoint or log (a start that died)")
-        return TrialStatus("conflict", n, detail="evaluations.jsonl without checkpoint.pkl: cannot resume")
+    if n == 0 and not rd.checkpoint_path.exists():
+        return TrialStatus("new", 0, detail="config.toml without a checkpoint or log (a start that died)")
     return TrialStatus("unfinished", n)
 
 
 def trial_metrics(run_dir: str | Path) -> dict[str, float]:
     """Coverage [0, 1], QD-score [s], elites and recorded evaluations of a finished run,
-    from its ``archive.pkl`` and ``evaluations.jsonl``."""
-    from sa_qd_master.search.archive import coverage, load_archive, qd_score
+    from its ``archive.npz`` (or, without one, the log replayed) and ``evaluations.jsonl``."""
+    from sa_qd_master.search.archive import coverage, qd_score
 
     rd = RunDir(run_dir)
-    archive = load_archive(rd.archive_path)
+    archive = load_run_archive(rd)
     return {"coverage": coverage(archive), "qd_score": qd_score(archive), "num_elites": float(len(archive)),
             "evaluations": float(len(read_ids(rd.log_path)))}
 
 
+def load_run_archive(rd: RunDir, config: RunConfig | None = None) -> Any:
+    """A run's archive from data only: ``archive.npz``, else (an older run with only
+    ``archive.pkl``, never unpickled; or a damaged npz) its log replayed into a fresh search."""
+    from sa_qd_master.runs.evaluation_record import read_records
+    from sa_qd_master.runs.search_loop import rebuild_search
+    from sa_qd_master.search.archive import load_archive
+
+    config = config or rd.load_config()
+    if rd.archive_path.exists():
+        try:
+            return load_archive(rd.archive_path, config.make_space())
+        except ValueError as exc:
+            _LOG.warning("%s; rebuilding the archive from %s", exc, rd.LOG)
+    else:
+        _LOG.warning("%s: no %s%s; rebuilding the archive from %s", rd.path, rd.archive_path.name,
+                     " (an older version's archive.pkl is never unpickled)" if rd.legacy_pickles else "", rd.LOG)
+    return rebuild_search(config, read_records(rd.log_path)).archive
+
+
 @contextlib.contextmanager
-def _trial_lock(path: Path) -> Iterator[bool]:
-    """Exclusive, non-blocking ``flock`` on ``<run dir>/.experiment.lock``; yields whether
-    it was obtained (released on exit, and by the kernel if the process dies)."""
-    path.mkdir(parents=True, exist_ok=True)
-    fd = os.open(path / LOCK_FILE, os.O_RDWR | os.O_CREAT, 0o644)
+def _trial_lock(path: Path) -> Iterator[str | None]:
+    """Hold the run directory's lock (:meth:`RunDir.lock`, the one every writer takes);
+    yields None when obtained, else the message naming the holder."""
     try:
-        try:
-            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            yield False
-            return
-        try:
-            os.ftruncate(fd, 0)
-            os.write(fd, f"{os.uname().nodename} {os.getpid()}\n".encode())
-            yield True
-        finally:
-            fcntl.flock(fd, fcntl.LOCK_UN)
-    finally:
-        os.close(fd)
+        with RunDir(path).lock():
+            yield None
+    except RunDirLockedError as exc:
+        yield str(exc)
 
 
 # --- running ---------------------------------------------------------------------------
@@ -258,11 +266,10 @@ def run_plan(plan: Plan, evaluator_factory: Callable[[], Any], *, stream: IO[str
             print(f"{head} NOT RUN: {run_dir} {status.detail}", file=out, flush=True)
             continue
         t0 = time.monotonic()
-        with _trial_lock(run_dir) as locked:
-            if not locked:
-                results.append(TrialResult(trial, "busy", detail="locked by another process"))
-                print(f"{head} NOT RUN: {run_dir} is being run by another process ({LOCK_FILE})",
-                      file=out, flush=True)
+        with _trial_lock(run_dir) as busy:
+            if busy is not None:
+                results.append(TrialResult(trial, "busy", detail=busy))
+                print(f"{head} NOT RUN: {busy}", file=out, flush=True)
                 continue
             status = trial_status(run_dir, trial.config)  # re-read under the lock
             if status.state == "done":

@@ -6,12 +6,17 @@ Layout::
     evaluations.jsonl   append-only, one JSON object per recorded evaluation, in the
                         order results were told to the search; each line flushed and
                         fsynced before the search sees the result
-    checkpoint.pkl      {"format", "run_id", "search", "n_recorded", "attempts", ...},
-                        written atomically (tmp file + fsync + os.replace)
+    checkpoint.json     {"format", "run_id", "n_recorded", "attempts", "elapsed_s", "saved_at"},
+                        JSON, written atomically (tmp file + fsync + os.replace); the
+                        search itself is rebuilt on resume by replaying the log
     progress.csv        evaluations, coverage, qd_score, num_elites, elapsed_s
-    archive.pkl         the pickled pyribs GridArchive (pyribs 0.12 has no own format)
+    archive.npz         the archive's elites as arrays (np.load(allow_pickle=False))
     archive.csv         archive.data(return_type="pandas") with pyribs' column names
     elites.csv          index, eval_id, objective, <measures>, <params>, bag_path
+    .run.lock           flock held by the one process writing here (its host and pid inside)
+
+Nothing in a run directory is unpickled (it may come from elsewhere): an older version's
+``checkpoint.pkl`` / ``archive.pkl`` is ignored, the run rebuilt from the log.
 
 Log lines: :class:`~sa_qd_master.runs.evaluation_record.EvaluationRecord` (its module is the one
 reader and writer of ``evaluations.jsonl``).
@@ -19,11 +24,15 @@ reader and writer of ``evaluations.jsonl``).
 
 from __future__ import annotations
 
+import contextlib
 import csv
+import errno
+import fcntl
+import json
 import logging
 import os
-import pickle
-from collections.abc import Iterable, Mapping
+import socket
+from collections.abc import Iterable, Iterator, Mapping
 from pathlib import Path
 from typing import IO, Any
 
@@ -31,21 +40,41 @@ from sa_qd_master.runs.config import RunConfig, load_config
 from sa_qd_master.runs.evaluation_record import EvaluationRecord, read_records, write_line
 from sa_qd_master.search.archive import elites_frame, save_archive
 
-__all__ = ["CHECKPOINT_FORMAT", "PROGRESS_COLUMNS", "RunDir"]
+__all__ = ["CHECKPOINT_FORMAT", "PROGRESS_COLUMNS", "RunDir", "RunDirLockedError", "RunDirWriteError"]
 
 _LOG = logging.getLogger(__name__)
 
-CHECKPOINT_FORMAT = 1
+#: 1: pickled search (never read any more); 2: JSON, the search replayed from the log.
+CHECKPOINT_FORMAT = 2
+#: Largest checkpoint.json read (attempts of in-flight ids only: a few kB).
+MAX_CHECKPOINT_BYTES = 1 << 20
+
+
+class RunDirLockedError(RuntimeError):
+    """Another process writes this run directory (the message names it)."""
+
+
+class RunDirWriteError(OSError):
+    """A write to the run directory failed (disk full, ...); the message says what is kept."""
+
+
+#: Locks this process holds: resolved run dir -> [fd, depth] (re-entrant within a process).
+_HELD: dict[str, list[int]] = {}
 PROGRESS_COLUMNS = ("evaluations", "coverage", "qd_score", "num_elites", "elapsed_s")
 
 
 def _fsync_write(path: Path, data: bytes) -> None:
     tmp = path.with_name(path.name + ".tmp")
-    with open(tmp, "wb") as fh:
-        fh.write(data)
-        fh.flush()
-        os.fsync(fh.fileno())
-    os.replace(tmp, path)
+    try:
+        with open(tmp, "wb") as fh:
+            fh.write(data)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except OSError as exc:
+        tmp.unlink(missing_ok=True)
+        raise RunDirWriteError(exc.errno, f"cannot write {path}: {exc.strerror or exc}"
+                               f"{_free_space_hint(exc)}") from None
     try:  # make the rename durable
         dir_fd = os.open(path.parent, os.O_RDONLY)
         try:
@@ -54,6 +83,10 @@ def _fsync_write(path: Path, data: bytes) -> None:
             os.close(dir_fd)
     except OSError:  # pragma: no cover - platform without directory fsync
         pass
+
+
+def _free_space_hint(exc: OSError) -> str:
+    return " (free some space, then resume)" if exc.errno in (errno.ENOSPC, errno.EDQUOT) else ""
 
 
 class RunDir:
@@ -65,7 +98,9 @@ class RunDir:
 
     CONFIG = "config.toml"
     LOG = "evaluations.jsonl"
-    CHECKPOINT = "checkpoint.pkl"
+    CHECKPOINT = "checkpoint.json"
+    LEGACY_PICKLES = ("checkpoint.pkl", "archive.pkl")
+    LOCK = ".run.lock"
     PROGRESS = "progress.csv"
     ELITES = "elites.csv"
     ARCHIVE_STEM = "archive"
@@ -99,11 +134,57 @@ class RunDir:
 
     @property
     def archive_path(self) -> Path:
-        return self.path / f"{self.ARCHIVE_STEM}.pkl"
+        return self.path / f"{self.ARCHIVE_STEM}.npz"
+
+    @property
+    def legacy_pickles(self) -> list[Path]:
+        """An older version's pickles present here (never read)."""
+        return [self.path / n for n in self.LEGACY_PICKLES if (self.path / n).exists()]
 
     def has_run(self) -> bool:
         """Whether a run was started here (config, log or checkpoint present)."""
-        return any(p.exists() for p in (self.config_path, self.log_path, self.checkpoint_path))
+        return any(p.exists() for p in (self.config_path, self.log_path, self.checkpoint_path,
+                                        self.path / "checkpoint.pkl"))
+
+    # --- lock ----------------------------------------------------------------------
+
+    @contextlib.contextmanager
+    def lock(self) -> Iterator[None]:
+        """Hold the directory's exclusive ``flock`` (``.run.lock``, created with the directory
+        if needed) while writing; re-entrant within one process. The kernel drops it when the
+        holder dies, so a stale lock file of a dead process never blocks.
+
+        Raises:
+            RunDirLockedError: another process holds it (the message names its host and pid).
+        """
+        key = str(self.path.resolve())
+        held = _HELD.get(key)
+        if held is not None:
+            held[1] += 1
+            try:
+                yield
+            finally:
+                held[1] -= 1
+            return
+        self.path.mkdir(parents=True, exist_ok=True)
+        fd = os.open(self.path / self.LOCK, os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                holder = os.pread(fd, 200, 0).decode(errors="replace").strip() or "another process"
+                raise RunDirLockedError(f"{self.path}: in use by {holder} (lock {self.path / self.LOCK}); "
+                                   "wait for it to end, or stop it") from None
+            os.ftruncate(fd, 0)
+            os.pwrite(fd, f"pid {os.getpid()} on {socket.gethostname()}\n".encode(), 0)
+            _HELD[key] = [fd, 1]
+            try:
+                yield
+            finally:
+                del _HELD[key]
+                fcntl.flock(fd, fcntl.LOCK_UN)
+        finally:
+            os.close(fd)
 
     # --- config --------------------------------------------------------------------
 
@@ -127,10 +208,26 @@ class RunDir:
     # --- evaluation log ------------------------------------------------------------
 
     def append_evaluation(self, record: EvaluationRecord) -> None:
-        """Append one record's line, flushed and fsynced before returning."""
+        """Append one record's line, flushed and fsynced before returning.
+
+        Raises:
+            RunDirWriteError: the write failed (disk full, ...); the log is cut back to its
+                last complete line (if that fails too, the torn line has no newline and
+                every reader skips it), so the run resumes from the lines before.
+        """
         if self._log_fh is None:
             self._log_fh = open(self.log_path, "a", encoding="utf-8")
-        write_line(self._log_fh, record)
+        size = self._log_fh.tell()
+        try:
+            write_line(self._log_fh, record)
+        except OSError as exc:
+            fh, self._log_fh = self._log_fh, None
+            with contextlib.suppress(OSError):
+                fh.close()
+            with contextlib.suppress(OSError):
+                os.truncate(self.log_path, size)
+            raise RunDirWriteError(exc.errno, f"cannot write {self.log_path} (evaluation {record.id}): "
+                                   f"{exc.strerror or exc}{_free_space_hint(exc)}") from None
 
     def read_evaluations(self, *, repair: bool = False) -> list[EvaluationRecord]:
         """All complete records of the log, in order (see :func:`read_records`; a torn last
@@ -144,24 +241,33 @@ class RunDir:
     # --- checkpoint ----------------------------------------------------------------
 
     def write_checkpoint(self, state: Mapping[str, Any]) -> None:
-        """Pickle ``state`` to ``checkpoint.pkl`` atomically."""
+        """Write ``state`` (JSON-ready) to ``checkpoint.json`` atomically (no temp file left)."""
         payload = {"format": CHECKPOINT_FORMAT, **state}
-        _fsync_write(self.checkpoint_path, pickle.dumps(payload, protocol=pickle.HIGHEST_PROTOCOL))
+        _fsync_write(self.checkpoint_path, json.dumps(payload, allow_nan=False).encode())
 
     def read_checkpoint(self) -> dict[str, Any]:
-        """Load ``checkpoint.pkl``.
+        """Load ``checkpoint.json`` (data only; never a pickle).
 
         Raises:
             FileNotFoundError: No checkpoint.
-            ValueError: Unknown checkpoint format.
+            ValueError: Damaged, or another checkpoint format.
         """
-        with open(self.checkpoint_path, "rb") as fh:
-            state = pickle.load(fh)
+        from sa_qd_assist.core.bounded_json import load_file_bounded
+
+        state = load_file_bounded(self.checkpoint_path, what=str(self.checkpoint_path),
+                                  max_bytes=MAX_CHECKPOINT_BYTES)
         if not isinstance(state, dict) or state.get("format") != CHECKPOINT_FORMAT:
             raise ValueError(
                 f"{self.checkpoint_path}: expected checkpoint format {CHECKPOINT_FORMAT}, "
                 f"got {state.get('format') if isinstance(state, dict) else type(state).__name__}"
             )
+        try:
+            state["run_id"] = str(state["run_id"])
+            state["n_recorded"] = int(state["n_recorded"])
+            state["attempts"] = {int(k): int(v) for k, v in dict(state.get("attempts") or {}).items()}
+            state["elapsed_s"] = float(state.get("elapsed_s", 0.0))
+        except (KeyError, TypeError, ValueError) as exc:
+            raise ValueError(f"{self.checkpoint_path}: damaged ({type(exc).__name__}: {exc})") from None
         return state
 
     # --- progress ------------------------------------------------------------------
@@ -193,26 +299,49 @@ class RunDir:
             if not self.progress_path.exists():
                 self.reset_progress()
             self._progress_fh = open(self.progress_path, "a", encoding="utf-8", newline="")
-        self._progress_fh.write(",".join(_fmt(row[c]) for c in PROGRESS_COLUMNS) + "\n")
+        try:
+            self._progress_fh.write(",".join(_fmt(row[c]) for c in PROGRESS_COLUMNS) + "\n")
+        except OSError as exc:
+            self._drop_progress()
+            raise RunDirWriteError(exc.errno, f"cannot write {self.progress_path}: {exc.strerror or exc}"
+                                   f"{_free_space_hint(exc)}") from None
 
     def flush(self) -> None:
         """Make buffered progress rows durable."""
         if self._progress_fh is not None:
-            self._progress_fh.flush()
-            os.fsync(self._progress_fh.fileno())
+            try:
+                self._progress_fh.flush()
+                os.fsync(self._progress_fh.fileno())
+            except OSError as exc:
+                self._drop_progress()
+                raise RunDirWriteError(exc.errno, f"cannot write {self.progress_path}: {exc.strerror or exc}"
+                                       f"{_free_space_hint(exc)}") from None
+
+    def _drop_progress(self) -> None:
+        """Forget a progress file that failed a write (resume rewrites progress.csv; a torn
+        last row is skipped by :meth:`read_progress`)."""
+        fh, self._progress_fh = self._progress_fh, None
+        if fh is not None:
+            with contextlib.suppress(OSError):
+                fh.close()
 
     # --- archive -------------------------------------------------------------------
 
     def save_archive(self, archive: Any, space: Any,
                      bag_paths: Mapping[int, str | None] | None = None) -> None:
-        """Write ``archive.pkl``, ``archive.csv`` and ``elites.csv`` (with bag paths)."""
-        save_archive(archive, self.path, stem=self.ARCHIVE_STEM)
+        """Write ``archive.npz``, ``archive.csv`` and ``elites.csv`` (with bag paths)."""
         frame = elites_frame(archive, space)
         bag_paths = bag_paths or {}
         frame["bag_path"] = [bag_paths.get(int(i)) or "" for i in frame["eval_id"]]
         tmp = self.elites_path.with_name(self.ELITES + ".tmp")
-        frame.to_csv(tmp, index=False)
-        os.replace(tmp, self.elites_path)
+        try:
+            frame.to_csv(tmp, index=False)
+            os.replace(tmp, self.elites_path)
+            save_archive(archive, self.path, stem=self.ARCHIVE_STEM)  # last: its mtime marks the end
+        except OSError as exc:
+            tmp.unlink(missing_ok=True)
+            raise RunDirWriteError(exc.errno, f"cannot write the archive in {self.path}: "
+                                   f"{exc.strerror or exc}{_free_space_hint(exc)}") from None
 
     # --- lifecycle -----------------------------------------------------------------
 
@@ -225,7 +354,10 @@ class RunDir:
 
     def close(self) -> None:
         """Flush and close open files."""
-        self._close_progress()
+        try:
+            self._close_progress()
+        except OSError:
+            self._drop_progress()
         if self._log_fh is not None:
             self._log_fh.close()
             self._log_fh = None

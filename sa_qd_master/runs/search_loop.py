@@ -6,15 +6,19 @@ against any :class:`Evaluator` (the ROS dispatcher, or
 
 Per result, in this order: validate, append the log line (fsynced), tell the search.
 Checkpoints are written only between results, every ``config.checkpoint_every``
-recorded evaluations, at the start and at the end; they hold the pickled search
-(archive, optimiser, RNG state, pending ids with params) and the retry counts.
+recorded evaluations, at the start and at the end; they are data only (JSON: run id,
+recorded count, retry counts of ids in flight, elapsed time), never a pickle.
 
-Resume (``resume=True``): load the checkpoint, then replay every log line whose id the
-checkpointed search has not been told, in log order: first ``ask`` until as many ids are
-issued as when the line was recorded (``issued_before_tell``; asks are split-invariant,
-so this regenerates exactly the ids issued after the checkpoint, and the replayed params
-are checked against the log), then ``tell``. Ids still pending afterwards are
-re-dispatched with their original params; nothing recorded is lost or counted twice.
+Resume (``resume=True``): build the search afresh from the config and replay every log
+line, in log order: first ``ask`` until as many ids are issued as when the line was
+recorded (``issued_before_tell``; asks are split-invariant, so this regenerates exactly
+the ids issued in the run, and the replayed params are checked against the log), then
+``tell``. Ids still pending afterwards are re-dispatched with their original params;
+nothing recorded is lost or counted twice. The log alone rebuilds the run: a missing,
+damaged or other-version checkpoint only costs the retry counts (a warning says so).
+
+The whole session holds the run directory's lock (:meth:`RunDir.lock`): a second writer
+of the same directory is refused with the holder's pid.
 
 Outcomes are ignored (with a warning) when their run id is another run's, their id was
 already recorded, or their id is not in flight. Failed outcomes (``ok=False``: transport
@@ -32,7 +36,7 @@ import sys
 import time
 import uuid
 from collections import deque
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import IO, Any
@@ -47,7 +51,7 @@ from sa_qd_master.runs.run_dir import RunDir
 from sa_qd_master.search.archive import coverage, qd_score
 from sa_qd_master.search.base import SearchBase
 
-__all__ = ["Summary", "run_search"]
+__all__ = ["Summary", "rebuild_search", "replay_record", "run_search"]
 
 _LOG = logging.getLogger(__name__)
 
@@ -92,6 +96,45 @@ class Summary:
                 f"{100 * self.coverage:.1f}%, QD-score {self.qd_score:.1f}, best {best}, "
                 f"{self.wall_time_s:.1f} s, {self.retries} retries, {self.ignored} ignored "
                 f"(run {self.run_id}, {self.run_dir})")
+
+
+# --- replay ------------------------------------------------------------------------
+
+def replay_record(search: SearchBase, rec: EvaluationRecord) -> None:
+    """Ask until ``rec.issued_before_tell`` ids are issued, check its params, tell it.
+
+    Raises:
+        RuntimeError: the replay diverged from the log.
+    """
+    eval_id = rec.id
+    target = rec.issued_before_tell
+    while search.n_issued < target:
+        if not search.ask(target - search.n_issued):
+            raise RuntimeError(
+                f"resume: replay diverged: the search issues nothing at {search.n_issued} "
+                f"ids while the log had {target} issued when id {eval_id} was told"
+            )
+    pending = search.pending
+    if eval_id not in pending:
+        raise RuntimeError(f"resume: replay diverged: id {eval_id} is not pending")
+    if not np.array_equal(pending[eval_id], np.asarray(rec.params, dtype=float)):
+        raise RuntimeError(
+            f"resume: replay diverged: id {eval_id} params {pending[eval_id].tolist()} "
+            f"!= logged {list(rec.params)}"
+        )
+    search.tell(eval_id, rec.assessment, search.space.measures_array(rec.measures))
+
+
+def rebuild_search(config: RunConfig, records: Iterable[EvaluationRecord]) -> SearchBase:
+    """The run's search rebuilt from scratch by replaying its log (duplicate ids skipped):
+    the same archive, optimiser and RNG state as the run had after its last record."""
+    search = config.make_search()
+    seen: set[int] = set()
+    for rec in records:
+        if rec.id not in seen:
+            seen.add(rec.id)
+            replay_record(search, rec)
+    return search
 
 
 # --- the loop ------------------------------------------------------------------------
@@ -140,6 +183,7 @@ class _Loop:
         self.elapsed_before = 0.0
         self.t_start = time.monotonic()
         self.last_checkpoint = 0
+        self._progress_from = 0
         self.show_progress = progress
         self.bar = ProgressLine(total=config.evaluations, stream=stream,
                                enabled=None if progress else False, interval_s=progress_every_s,
@@ -155,32 +199,49 @@ class _Loop:
         self.checkpoint()
 
     def start_resume(self) -> None:
-        ckpt = self.rd.read_checkpoint()
-        self.search = ckpt["search"]
-        self.run_id = ckpt["run_id"]
-        self.attempts = dict(ckpt.get("attempts", {}))
-        self.elapsed_before = float(ckpt.get("elapsed_s", 0.0))
-        n_ckpt = int(ckpt["n_recorded"])
         records = self.rd.read_evaluations(repair=True)
-        told_in_ckpt = set(range(self.search.n_issued)) - set(self.search.pending)
-        kept_rows = [r for r in self.rd.read_progress() if r["evaluations"] <= n_ckpt]
+        ckpt: dict[str, Any] | None = None
+        try:
+            ckpt = self.rd.read_checkpoint()
+        except FileNotFoundError:
+            legacy = [p.name for p in self.rd.legacy_pickles]
+            why = (f"only an older version's {', '.join(legacy)} (never unpickled)" if legacy
+                   else f"no {self.rd.CHECKPOINT}")
+            _LOG.warning("resume: %s; rebuilding the run from %s alone (%d records)", why, self.rd.LOG,
+                         len(records))
+        except (ValueError, OSError) as exc:
+            _LOG.warning("resume: checkpoint unusable (%s); rebuilding the run from %s alone (%d records)",
+                         exc, self.rd.LOG, len(records))
+        if ckpt is not None:
+            self.run_id = ckpt["run_id"]
+            self.attempts = dict(ckpt["attempts"])
+            self.elapsed_before = ckpt["elapsed_s"]
+        else:
+            self.run_id = records[0].run_id if records else uuid.uuid4().hex[:12]
+        self.search = self.config.make_search()
+        rows = self.rd.read_progress()
+        kept_rows = [r for i, r in enumerate(rows) if r["evaluations"] == i + 1 and r["evaluations"] <= len(records)]
+        if ckpt is None and kept_rows:
+            self.elapsed_before = float(kept_rows[-1]["elapsed_s"])
         self.rd.reset_progress(kept_rows)
+        self._progress_from = len(kept_rows)
         seen: set[int] = set()
         for rec in records:
             eval_id = rec.id
             if eval_id in seen:
                 _LOG.warning("resume: duplicate log line for id %d ignored", eval_id)
                 continue
+            if rec.run_id != self.run_id:
+                raise RuntimeError(f"resume: log line for id {eval_id} is from run {rec.run_id!r}, "
+                                   f"this run is {self.run_id!r}")
             seen.add(eval_id)
             self.bag_paths[eval_id] = rec.bag_path
-            if eval_id in told_in_ckpt:
-                continue
             self._replay(rec)
         self.recorded = seen
-        if len(told_in_ckpt & seen) != n_ckpt:
+        if ckpt is not None and ckpt["n_recorded"] > len(seen):
             raise RuntimeError(
-                f"resume: checkpoint says {n_ckpt} recorded evaluations, the log has "
-                f"{len(told_in_ckpt & seen)} of them"
+                f"resume: checkpoint says {ckpt['n_recorded']} recorded evaluations, the log has "
+                f"{len(seen)}"
             )
         for eval_id, params in sorted(self.search.pending.items()):
             self.inflight[eval_id] = _Flight(params=params,
@@ -188,31 +249,17 @@ class _Loop:
             self.to_submit.append(eval_id)
         self.last_checkpoint = self.search.n_told
         if self.replayed:
-            _LOG.info("resume: replayed %d log lines beyond the checkpoint", self.replayed)
+            _LOG.info("resume: replayed %d log lines", self.replayed)
         self.checkpoint()
 
     def _replay(self, rec: EvaluationRecord) -> None:
         search = self.search
         eval_id = rec.id
-        target = rec.issued_before_tell
-        while search.n_issued < target:
-            if not search.ask(target - search.n_issued):
-                raise RuntimeError(
-                    f"resume: replay diverged: the search issues nothing at {search.n_issued} "
-                    f"ids while the log had {target} issued when id {eval_id} was told"
-                )
-        pending = search.pending
-        if eval_id not in pending:
-            raise RuntimeError(f"resume: replay diverged: id {eval_id} is not pending")
-        if not np.array_equal(pending[eval_id], np.asarray(rec.params, dtype=float)):
-            raise RuntimeError(
-                f"resume: replay diverged: id {eval_id} params {pending[eval_id].tolist()} "
-                f"!= logged {list(rec.params)}"
-            )
-        search.tell(eval_id, rec.assessment, search.space.measures_array(rec.measures))
+        replay_record(search, rec)
         self.attempts.pop(eval_id, None)
         self.replayed += 1
-        self._progress_row()
+        if search.n_told > self._progress_from:
+            self._progress_row()
 
     # --- main loop -----------------------------------------------------------------
 
@@ -335,9 +382,8 @@ class _Loop:
         self.rd.flush()
         self.rd.write_checkpoint({
             "run_id": self.run_id,
-            "search": self.search,
             "n_recorded": self.search.n_told,
-            "attempts": dict(self.attempts),
+            "attempts": {str(k): v for k, v in sorted(self.attempts.items())},
             "elapsed_s": self.elapsed(),
             "saved_at": time.time(),
         })
@@ -403,13 +449,26 @@ def run_search(
 
     Raises:
         FileExistsError: ``run_dir`` holds a run and ``resume`` is False.
-        FileNotFoundError: ``resume`` without a checkpoint.
+        FileNotFoundError: ``resume`` without a config.toml.
+        RunDirLockedError: another process writes ``run_dir``.
+        RunDirWriteError: a write failed (disk full, ...); the run stays resumable.
         ValueError: ``config`` differs from the stored one on resume; config is None
             without resume.
         RuntimeError: An evaluation failed more than ``max_retries`` times, or the
             replay on resume diverged from the log.
     """
     rd = RunDir(run_dir)
+    if not resume and rd.has_run():
+        raise FileExistsError(f"{rd.path}: a run already exists here (resume it, or choose a new directory)")
+    with rd.lock():
+        return _run_locked(config, evaluator, rd, resume=resume, progress=progress, poll_timeout_s=poll_timeout_s,
+                           stream=stream, plots=plots, progress_every_s=progress_every_s,
+                           progress_sink=progress_sink)
+
+
+def _run_locked(config: RunConfig | None, evaluator: Evaluator, rd: RunDir, *, resume: bool, progress: bool,
+                poll_timeout_s: float, stream: IO[str] | None, plots: bool, progress_every_s: float,
+                progress_sink: Callable[[str], None] | None) -> Summary:
     if resume:
         stored = rd.load_config()
         if config is not None:

@@ -4,16 +4,20 @@ The objective stored in the archive is the assessment: time to completion [s]; h
 means the assistance performed worse, i.e. a better (more revealing) scenario. Every
 archive also stores the evaluation id of its elites in the extra field ``eval_id``.
 
-pyribs 0.12 has no file format of its own; archives are saved as a pickle (pyribs
-objects are picklable) and as ``archive.data(return_type="pandas")`` CSV, whose column
-names (``solution_0``, ``objective``, ``measures_0``, ``threshold``, ``index``,
-``eval_id``) are pyribs' own.
+pyribs 0.12 has no file format of its own; archives are saved as data only, never as a
+pickle (a run directory may come from elsewhere, and unpickling runs code): ``<stem>.npz``
+(the elites' ``index``, ``solution``, ``objective``, ``measures``, ``threshold``,
+``eval_id`` arrays, read with ``allow_pickle=False``) and
+``archive.data(return_type="pandas")`` CSV, whose column names (``solution_0``,
+``objective``, ``measures_0``, ``threshold``, ``index``, ``eval_id``) are pyribs' own.
+:func:`load_archive` rebuilds a plain GridArchive over the run's space from the ``.npz``
+(same elites, cells, objectives, coverage and QD-score; a CMA-MAE archive's thresholds are
+not restored, the search itself is rebuilt from the log on resume).
 """
 
 from __future__ import annotations
 
 import os
-import pickle
 from pathlib import Path
 from typing import Any
 
@@ -102,29 +106,57 @@ def elites_frame(archive: GridArchive, space: BehaviourSpace) -> pd.DataFrame:
     return frame.sort_values("index", kind="stable").reset_index(drop=True)
 
 
-def save_archive(archive: GridArchive, directory: str | Path, *, stem: str = "archive") -> None:
-    """Write ``<stem>.pkl`` (pickled GridArchive) and ``<stem>.csv`` (pyribs columns).
+#: Arrays of an archive's ``.npz`` (pyribs field names).
+NPZ_FIELDS = ("index", "solution", "objective", "measures", "threshold", EVAL_ID_FIELD)
 
-    Both are written atomically (temporary file, then ``os.replace``).
+
+def save_archive(archive: GridArchive, directory: str | Path, *, stem: str = "archive") -> None:
+    """Write ``<stem>.npz`` (the elites' arrays) and ``<stem>.csv`` (pyribs columns).
+
+    Both are written atomically (temporary file, then ``os.replace``; the temporary file is
+    removed if writing fails).
     """
     directory = Path(directory)
-    pkl = directory / f"{stem}.pkl"
-    tmp = pkl.with_suffix(".pkl.tmp")
-    with open(tmp, "wb") as fh:
-        pickle.dump(archive, fh, protocol=pickle.HIGHEST_PROTOCOL)
-        fh.flush()
-        os.fsync(fh.fileno())
-    os.replace(tmp, pkl)
-    csv = directory / f"{stem}.csv"
-    tmp = csv.with_suffix(".csv.tmp")
-    archive.data(return_type="pandas").to_csv(tmp, index=False)
-    os.replace(tmp, csv)
+    data = archive.data()
+    npz = directory / f"{stem}.npz"
+    tmp = directory / f"{stem}.npz.tmp"
+    try:
+        with open(tmp, "wb") as fh:
+            np.savez(fh, **{k: np.asarray(data[k]) for k in NPZ_FIELDS},
+                     dims=np.asarray(archive.dims), lower=np.asarray(archive.lower_bounds),
+                     upper=np.asarray(archive.upper_bounds))
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, npz)
+        csv = directory / f"{stem}.csv"
+        tmp = directory / f"{stem}.csv.tmp"
+        archive.data(return_type="pandas").to_csv(tmp, index=False)
+        os.replace(tmp, csv)
+    finally:
+        tmp.unlink(missing_ok=True)
 
 
-def load_archive(path: str | Path) -> GridArchive:
-    """Load an archive written by :func:`save_archive` (``.pkl``)."""
-    with open(path, "rb") as fh:
-        archive = pickle.load(fh)
-    if not isinstance(archive, GridArchive):
-        raise ValueError(f"{path}: expected a pickled GridArchive, got {type(archive).__name__}")
+def load_archive(path: str | Path, space: BehaviourSpace) -> GridArchive:
+    """Rebuild the archive saved by :func:`save_archive` (its ``.npz``) over ``space``.
+
+    Raises:
+        ValueError: not an archive npz of this space (damaged, other axes, or an object
+            array, which is never unpickled).
+    """
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            arrays = {k: np.array(z[k]) for k in (*NPZ_FIELDS, "dims")}
+    except (OSError, KeyError, ValueError, EOFError) as exc:
+        if isinstance(exc, FileNotFoundError):
+            raise
+        raise ValueError(f"{path}: not a readable archive ({type(exc).__name__}: {exc})") from None
+    if list(arrays["dims"]) != list(space.dims):
+        raise ValueError(f"{path}: archive dims {list(arrays['dims'])} != the space's {list(space.dims)}")
+    archive = make_archive(space, seed=None)
+    if len(arrays["index"]):
+        archive.add(solution=arrays["solution"], objective=arrays["objective"], measures=arrays["measures"],
+                    **{EVAL_ID_FIELD: arrays[EVAL_ID_FIELD]})
+    got = np.sort(archive.data("index"))
+    if not np.array_equal(got, np.sort(arrays["index"].astype(got.dtype))):
+        raise ValueError(f"{path}: the elites do not rebuild the saved cells")
     return archive

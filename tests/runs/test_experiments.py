@@ -67,7 +67,7 @@ def sa_qd(*argv: str) -> tuple[int, str]:
 
 def file_state(root: Path) -> dict[str, tuple[int, int]]:
     return {str(p): (p.stat().st_size, p.stat().st_mtime_ns)
-            for p in sorted(root.rglob("*")) if p.name in ("evaluations.jsonl", "archive.pkl", "checkpoint.pkl")}
+            for p in sorted(root.rglob("*")) if p.name in ("evaluations.jsonl", "archive.npz", "checkpoint.json")}
 
 
 @pytest.fixture(scope="module")
@@ -275,8 +275,24 @@ def test_locked_trial_is_left_alone(tmp_path):
     def no_evaluator():
         raise AssertionError("a busy trial must not start an evaluator")
 
-    with ex._trial_lock(run_dir) as held:
-        assert held
+    holder = hold_lock(run_dir)
+    try:
         results = ex.run_plan(plan, no_evaluator, stream=io.StringIO())
+    finally:
+        holder.kill()
+        holder.wait()
     assert [r.action for r in results] == ["busy"]
+    assert f"in use by pid {holder.pid}" in results[0].detail
     assert ex.trial_status(run_dir, plan.trials[0].config).state == "new"
+
+
+def hold_lock(run_dir):
+    """A child process holding ``run_dir``'s lock (RunDir.lock) until killed."""
+    import subprocess
+    import sys
+
+    code = ("import sys, time\nfrom sa_qd_master.runs.run_dir import RunDir\n"
+            "with RunDir(sys.argv[1]).lock():\n    print('held', flush=True)\n    time.sleep(600)\n")
+    proc = subprocess.Popen([sys.executable, "-c", code, str(run_dir)], stdout=subprocess.PIPE)
+    assert proc.stdout.readline().strip() == b"held"
+    return proc

@@ -102,8 +102,11 @@ def test_checkpoint_atomic_and_versioned(tmp_path):
     rd.write_checkpoint({"run_id": "r", "n_recorded": 3})
     assert rd.read_checkpoint()["n_recorded"] == 3
     assert not list(tmp_path.glob("*.tmp"))
-    rd.checkpoint_path.write_bytes(pickle.dumps({"format": 999}))
+    rd.checkpoint_path.write_text(json.dumps({"format": 999}))
     with pytest.raises(ValueError, match="format"):
+        rd.read_checkpoint()
+    rd.checkpoint_path.write_bytes(pickle.dumps({"format": 2}))  # a pickle is never loaded
+    with pytest.raises(ValueError, match=r"not UTF-8|invalid JSON"):
         rd.read_checkpoint()
 
 
@@ -111,8 +114,12 @@ def test_save_archive_files(tmp_path):
     space, a = filled_archive()
     rd = RunDir(tmp_path)
     rd.save_archive(a, space, {0: "/bags/0", 7: None})
-    b = load_archive(tmp_path / "archive.pkl")
-    np.testing.assert_array_equal(np.sort(b.data("index")), np.sort(a.data("index")))
+    assert not (tmp_path / "archive.pkl").exists() and not list(tmp_path.glob("*.tmp"))
+    b = load_archive(tmp_path / "archive.npz", space)
+    for key in ("index", "eval_id", "objective", "measures", "solution"):
+        order_a, order_b = np.argsort(a.data("index")), np.argsort(b.data("index"))
+        np.testing.assert_array_equal(b.data(key)[order_b], a.data(key)[order_a])
+    assert coverage(b) == coverage(a) and qd_score(b) == qd_score(a)
     csv = pd.read_csv(tmp_path / "archive.csv")
     assert {"solution_0", "objective", "measures_0", "measures_1", "index", "eval_id"} <= set(csv.columns)
     elites = pd.read_csv(tmp_path / "elites.csv", keep_default_na=False)

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import io
 import json
-import pickle
 from dataclasses import replace
 
 import numpy as np
@@ -30,9 +29,8 @@ def log_ids(run_dir) -> list[int]:
 
 
 def archive_rows(run_dir) -> list[tuple]:
-    with open(run_dir / "archive.pkl", "rb") as fh:
-        a = pickle.load(fh)
-    d = a.data()
+    with np.load(run_dir / "archive.npz", allow_pickle=False) as z:
+        d = {k: z[k] for k in ("index", "eval_id", "objective")}
     order = np.argsort(d["index"])
     return [(int(d["index"][i]), int(d["eval_id"][i]), float(d["objective"][i])) for i in order]
 
@@ -161,7 +159,7 @@ def test_resume_after_crash(tmp_path, alg, every, crash_at, evaluator):
     ids = log_ids(run)
     assert len(ids) == len(set(ids)) == 80 and sorted(ids) == list(range(80))
     assert s.evaluations == 80 and s.resumed
-    assert s.replayed == crash_at - (crash_at // every) * every
+    assert s.replayed == crash_at  # the search is rebuilt from the whole log (no pickled search)
     progress = RunDir(run).read_progress()
     assert [r["evaluations"] for r in progress] == list(range(1, 81))
     # Resuming gives the very archive of an uninterrupted run (serial MAP-Elites: same
@@ -207,7 +205,7 @@ def test_too_many_failures_abort_then_resume(tmp_path):
     with pytest.raises(RuntimeError, match=r"evaluation \d+ failed 3 times.*simulated worker bug"):
         run_search(cfg, InProcessEvaluator(fails_on_odd, n_procs=0), run, progress=False,
                    plots=False)
-    assert RunDir(run).read_checkpoint()["search"].n_told == len(log_ids(run))
+    assert RunDir(run).read_checkpoint()["n_recorded"] == len(log_ids(run))
     s = run_search(cfg, serial(), run, resume=True, progress=False, plots=False)
     assert sorted(log_ids(run)) == list(range(30)) and s.evaluations == 30
 
