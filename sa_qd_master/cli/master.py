@@ -63,6 +63,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"sa-qd master: {exc}", file=sys.stderr)
         return 2
 
+    from sa_qd_master.runs.run_dir import RunDirLockedError, RunDirWriteError
     from sa_qd_master.runs.search_loop import run_search
 
     # Messages of the master (workers joining / leaving, re-sends) on stderr, and over ROS on /rosout.
@@ -94,6 +95,10 @@ def run(args: argparse.Namespace) -> int:
     except KeyboardInterrupt:
         print(f"sa-qd master: interrupted; continue with: sa-qd master --resume {run_dir}", file=sys.stderr)
         return 130
+    except (RunDirLockedError, OSError) as exc:  # another writer; a full disk (the run stays resumable)
+        hint = f"; continue with: sa-qd master --resume {run_dir}" if isinstance(exc, RunDirWriteError) else ""
+        print(f"sa-qd master: {exc}{hint}", file=sys.stderr)
+        return 2
     except (ValueError, FileExistsError, FileNotFoundError, RuntimeError) as exc:
         print(f"sa-qd master: {exc}", file=sys.stderr)
         return 1
