@@ -168,7 +168,13 @@ def run(args: argparse.Namespace) -> int:
     if not args.speed > 0:
         print(f"sa-qd replay: --speed: expected a value > 0, got {args.speed}", file=sys.stderr)
         return 2
-    msgs, latched = _load(bag)
+    try:
+        msgs, latched = _load(bag)
+    except Exception as exc:  # an untrusted file: any reader failure is a message, never a traceback
+        first = (str(exc).strip().splitlines() or [""])[0][:300]
+        print(f"sa-qd replay: {bag}: cannot read the bag ({type(exc).__name__}: {first}); a truncated, empty or "
+              "missing .mcap, or a damaged metadata.yaml", file=sys.stderr)
+        return 2
     out: dict[str, Any] = {"bag": str(bag), "messages": len(msgs)}
     rc = 0
     try:
