@@ -3,6 +3,8 @@
 # (all arguments go to `sa-qd worker`; see `sa-qd worker --help` and docs/topics.md).
 # Runs scripts/setup.sh (quietly) first when the virtual environment is missing.
 set -euo pipefail
+# This host only unless asked (README: several hosts): ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET widens it.
+export ROS_AUTOMATIC_DISCOVERY_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 VENV="${SA_QD_VENV:-$ROOT/.venv}"
 if [ ! -x "$VENV/bin/sa-qd" ]; then

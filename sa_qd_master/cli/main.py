@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 
 #: subcommand -> (module with ``add_arguments(parser)`` and ``run(args) -> int``, help)
@@ -33,7 +34,19 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+#: ROS discovery of every sa-qd command: this host only, unless the user sets the variable
+#: (``ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET``, plus ``ROS_STATIC_PEERS`` without multicast).
+DISCOVERY_ENV = "ROS_AUTOMATIC_DISCOVERY_RANGE"
+
+
+def localhost_discovery_by_default(environ=os.environ) -> str:
+    """Set ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` when unset (ROS's own default is the
+    whole subnet); returns the range in effect."""
+    return environ.setdefault(DISCOVERY_ENV, "LOCALHOST")
+
+
 def main(argv: list[str] | None = None) -> int:
+    localhost_discovery_by_default()
     parser = build_parser()
     args = parser.parse_args(argv)
     if args.command is None:

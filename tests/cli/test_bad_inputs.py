@@ -139,3 +139,18 @@ def test_scenario_json_text_bounded():
         Scenario.from_dict(d)
     with pytest.raises(ScenarioError, match="integer of 401 digits"):
         Scenario.from_json(json.dumps(d))
+
+
+def test_discovery_is_localhost_unless_asked():
+    """Issue 15.7: every sa-qd command and script is localhost-only by default."""
+    from sa_qd_master.cli.main import localhost_discovery_by_default
+
+    env: dict[str, str] = {}
+    assert localhost_discovery_by_default(env) == "LOCALHOST" and env["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "LOCALHOST"
+    env = {"ROS_AUTOMATIC_DISCOVERY_RANGE": "SUBNET"}
+    assert localhost_discovery_by_default(env) == "SUBNET"
+    from pathlib import Path
+
+    for script in ("worker.sh", "master.sh"):
+        text = (Path(__file__).resolve().parents[2] / "scripts" / script).read_text()
+        assert 'ROS_AUTOMATIC_DISCOVERY_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"' in text
