@@ -10,6 +10,7 @@ import time
 from pathlib import Path
 
 from sa_qd_master.cli.shared_flags import add_transport_arguments, make_evaluator
+from sa_qd_worker.cli.flag_types import seconds
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -29,7 +30,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     add_transport_arguments(p, default="ros")
     p.add_argument("--no-plots", action="store_true", help="skip heatmap.png / qd_score.png")
     p.add_argument("--quiet", action="store_true", help="no progress line or summary")
-    p.add_argument("--progress-every", type=float, default=10.0, metavar="S",
+    p.add_argument("--progress-every", type=seconds(lo_open=True), default=10.0, metavar="S",
                    help="a progress line every S seconds when stderr is not a terminal (and on /rosout) "
                         "(default 10)")
 
@@ -62,6 +63,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"sa-qd master: {exc}", file=sys.stderr)
         return 2
 
+    from sa_qd_master.runs.run_dir import RunDirLockedError, RunDirWriteError
     from sa_qd_master.runs.search_loop import run_search
 
     # Messages of the master (workers joining / leaving, re-sends) on stderr, and over ROS on /rosout.
@@ -93,6 +95,10 @@ def run(args: argparse.Namespace) -> int:
     except KeyboardInterrupt:
         print(f"sa-qd master: interrupted; continue with: sa-qd master --resume {run_dir}", file=sys.stderr)
         return 130
+    except (RunDirLockedError, OSError) as exc:  # another writer; a full disk (the run stays resumable)
+        hint = f"; continue with: sa-qd master --resume {run_dir}" if isinstance(exc, RunDirWriteError) else ""
+        print(f"sa-qd master: {exc}{hint}", file=sys.stderr)
+        return 2
     except (ValueError, FileExistsError, FileNotFoundError, RuntimeError) as exc:
         print(f"sa-qd master: {exc}", file=sys.stderr)
         return 1
