@@ -83,13 +83,16 @@ class EpisodeConfig:
         tick_timeout_s: lockstep: max wall time [s] waiting for one tick's inputs.
         ready_timeout_s: max wall time [s] waiting for the peers and their ready signals.
         sim: 'kinematic' or 'dynamic' (None: the node's ``sim`` parameter).
+        record_viz: with a recorder, also write the visualization topics (``/tf``,
+            ``/tf_static``, ``/robot_description``, ``/scene_markers``; see
+            :mod:`sa_qd_worker.ros.viz`). Never changes the episode.
     """
 
     def __init__(self, *, rate_hz: float = DEFAULT_RATE_HZ, lockstep: bool = True,
                  sim: str | None = None,
                  wait_human: bool = True, wait_assist: bool = True, need_belief: bool = True,
                  tick_timeout_s: float = 5.0, ready_timeout_s: float = 10.0,
-                 advance_rule: str = DEFAULT_ADVANCE_RULE) -> None:
+                 advance_rule: str = DEFAULT_ADVANCE_RULE, record_viz: bool = True) -> None:
         for name, v in (("tick_timeout_s", tick_timeout_s), ("ready_timeout_s", ready_timeout_s)):
             if not (isinstance(v, (int, float)) and v > 0):
                 raise ValueError(f"{name}: expected a number > 0 [s], got {v!r}")
@@ -104,6 +107,7 @@ class EpisodeConfig:
         self.tick_timeout_s = float(tick_timeout_s)
         self.ready_timeout_s = float(ready_timeout_s)
         self.advance_rule = str(advance_rule)
+        self.record_viz = bool(record_viz)
 
 
 class ArmNode(Node):
@@ -140,6 +144,7 @@ class ArmNode(Node):
         self._cfg: EpisodeConfig | None = None
         self._inputs: TickInputs | None = None
         self._rec: Any = None
+        self._viz: Any = None
         self._on_done: Callable[[dict | None, str], None] | None = None
         self._state = "idle"  # idle | connecting | handshake | running
         self._scenario: Scenario | None = None
@@ -204,10 +209,21 @@ class ArmNode(Node):
         if recorder is not None:
             for name, mtype, latched in self._topic.values():
                 recorder.add_topic(name, mtype, latched=latched)
+            if config.record_viz:
+                self._viz = self._make_viz(recorder, scenario, config)
         self._scenario = scenario
         self._set_state("connecting")
         self._maybe_connect()
         return self._episode_id
+
+    def _make_viz(self, recorder: Any, scenario: Scenario, config: EpisodeConfig) -> Any:
+        from sa_qd_worker.ros.viz import VIZ_TOPICS, VizRecorder
+        from sa_qd_worker.sim.human_model import SimulatedHuman
+
+        waypoints = SimulatedHuman(scenario, self._ep.scene, advance_rule=config.advance_rule).waypoints
+        topics = {k: self.resolve_topic_name(name) for k, (name, _, _) in VIZ_TOPICS.items()}
+        return VizRecorder(recorder, self._ep.arm, self._ep.scene, waypoints=waypoints,
+                           human_goal=scenario.human_goal, topics=topics, frame_id=self.frame_id)
 
     def peers_missing(self, config: EpisodeConfig | None = None, *, assist: bool = True) -> list[str]:
         """What the episode still waits for on the graph: matched subscribers of ``ee_pose``
@@ -240,6 +256,8 @@ class ArmNode(Node):
         self._publish("episode_start", start)
         self._publish("scene", cv.scene_msg(self._ep.scene, episode=self._episode_id, dt=self._ep.dt,
                                             frame_id=self.frame_id))
+        if self._viz is not None:
+            self._viz.start(self._now_ns)
         self._state = "handshake"
         self._maybe_start()
 
@@ -280,6 +298,8 @@ class ArmNode(Node):
             msg = cv.joint_state_msg(self.joint_names, obs.q, obs.qd, ns, self.frame_id)
             bag = None if self._rec is None else joint_state_cdr(self.joint_names, obs.q, obs.qd, ns, self.frame_id)
             self._publish("joint_states", msg, bag)
+        if self._viz is not None:
+            self._viz.tick(ns)
         self._publish("ee_pose", cv.pose_msg(obs.ee_pos, obs.ee_quat, ns, self.frame_id))
         self._t_progress = self._t_published = time.monotonic()
 
@@ -317,7 +337,7 @@ class ArmNode(Node):
             self._live_timer = None
         self._state = "idle"
         cb, self._on_done = self._on_done, None
-        self._rec = None
+        self._rec = self._viz = None
         if cb is not None:
             cb(result, error)
 
@@ -372,12 +392,14 @@ class ArmNode(Node):
         if msg.episode != self._episode_id:
             return  # a stale belief of an earlier episode
         self._record("belief", data)
+        probs, _ = cv.belief_from_msg(msg)
+        if self._viz is not None:
+            self._viz.belief(self._now_ns, probs)
         if self._state == "handshake":
             if not self._ready:  # the first Belief of the episode: the ready signal
                 self._ready = True
                 self._maybe_start()
             return
-        probs, _ = cv.belief_from_msg(msg)
         self._inputs.push_belief(probs, cv.stamp_ns(msg))
         if self._cfg.lockstep:
             self._try_step()

@@ -9,6 +9,8 @@ rate_hz            40          control rate [Hz], in [1, 1000]
 sim                kinematic   ``kinematic`` or ``dynamic``
 record             true        write the evaluation's bag
 compression        zstd        MCAP chunk compression of the bag: ``zstd`` or ``none``
+record_viz         true        also record ``/tf``, ``/tf_static``, ``/robot_description``,
+                               ``/scene_markers`` (sa_qd_worker/ros/viz.py)
 tick_timeout_s     5           lockstep: max wall time waiting for one tick's inputs [s]
 ready_timeout_s    10          max wall time waiting for the nodes' ready signals [s]
 policy             ""          same as the request's ``policy`` field (which wins)
@@ -43,6 +45,7 @@ class EvaluationOptions:
     sim: str = "kinematic"
     record: bool = True
     compression: str = "zstd"
+    record_viz: bool = True
     tick_timeout_s: float = 5.0
     ready_timeout_s: float = 10.0
     policy: str = ""
@@ -92,6 +95,8 @@ def parse_options(text: str) -> EvaluationOptions:
         raise ValueError(f"options_json.sim: expected one of {', '.join(SIM_MODES)}, got {d['sim']!r}")
     if "record" in d and not isinstance(d["record"], bool):
         raise ValueError(f"options_json.record: expected true or false, got {d['record']!r}")
+    if "record_viz" in d and not isinstance(d["record_viz"], bool):
+        raise ValueError(f"options_json.record_viz: expected true or false, got {d['record_viz']!r}")
     if "compression" in d and d["compression"] not in COMPRESSIONS:
         raise ValueError(f"options_json.compression: expected one of {', '.join(COMPRESSIONS)}, "
                          f"got {d['compression']!r}")

@@ -127,7 +127,7 @@ class WorkerNode(Node):
             job.scenario = Scenario.from_dict(cv.scenario_dict_from_msg(req.scenario))
             job.config = EpisodeConfig(rate_hz=opts.rate_hz, sim=opts.sim, lockstep=True,
                                        tick_timeout_s=opts.tick_timeout_s, ready_timeout_s=opts.ready_timeout_s,
-                                       advance_rule=opts.advance_rule)
+                                       advance_rule=opts.advance_rule, record_viz=opts.record_viz)
         except ScenarioError as exc:
             self._refuse(job, cv.request_field(str(exc)))
             return

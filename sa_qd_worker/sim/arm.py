@@ -257,6 +257,15 @@ class JacoArm:
         if missing:
             raise RuntimeError(f"{URDF_PATH}: expected joints/links {missing} to exist")
         self._joints = [int(by_joint[n][0]) for n in JOINT_NAMES]
+        self._root_link = pybullet.getBodyInfo(self._robot, physicsClientId=cid)[0].decode()
+        # (link index, link name, parent link name, attached by a fixed joint) of every link
+        self._links = tuple(
+            (int(info[0]), info[12].decode(),
+             self._root_link if info[16] < 0 else infos[info[16]][12].decode(),
+             info[2] == pybullet.JOINT_FIXED)
+            for info in infos)
+        self._moving_ids = [i for i, _, _, fixed in self._links if not fixed]
+        self._moving_names = [name for _, name, _, fixed in self._links if not fixed]
         self._ee_link = int(by_link[EE_LINK_NAME])
         lower = np.array([by_joint[n][8] for n in JOINT_NAMES], dtype=np.float64)
         upper = np.array([by_joint[n][9] for n in JOINT_NAMES], dtype=np.float64)
@@ -657,6 +666,43 @@ class JacoArm:
         """(q (6,) [rad], qd (6,) [rad/s]) of the actuated joints, float64 copies."""
         self._check_open()
         return np.array(self._q, dtype=np.float64), np.array(self._qd, dtype=np.float64)
+
+    @property
+    def root_link(self) -> str:
+        """Name of the URDF's root link (``base``): it stays at the origin of the base frame."""
+        return self._root_link
+
+    def fixed_links(self) -> list[tuple[str, str, tuple[float, ...], tuple[float, ...]]]:
+        """Every link attached to its parent by a fixed joint, with its constant pose in the
+        parent's frame (from PyBullet's link states at the current joint state):
+        ``[(parent name, link name, (x, y, z) [m], (x, y, z, w)), ...]``."""
+        self._check_open()
+        ids = {name: i for i, name, _, _ in self._links}
+        out = []
+        for i, name, parent, fixed in self._links:
+            if not fixed:
+                continue
+            child = self._link_frame(i)
+            base = ((0.0, 0.0, 0.0), _IDENTITY_QUAT) if parent == self._root_link else self._link_frame(ids[parent])
+            inv = pybullet.invertTransform(base[0], base[1], physicsClientId=self._cid)
+            pos, quat = pybullet.multiplyTransforms(inv[0], inv[1], child[0], child[1], physicsClientId=self._cid)
+            out.append((parent, name, tuple(pos), tuple(quat)))
+        return out
+
+    def _link_frame(self, index: int) -> tuple[tuple[float, ...], tuple[float, ...]]:
+        st = pybullet.getLinkState(self._robot, index, computeForwardKinematics=1, physicsClientId=self._cid)
+        return tuple(st[4]), tuple(st[5])
+
+    def link_poses(self) -> list[tuple[str, tuple[float, ...], tuple[float, ...]]]:
+        """Pose of every link moved by a joint (not the fixed ones, see :meth:`fixed_links`)
+        in the base frame, from PyBullet's link states (URDF link frames) of the current
+        joint state: ``[(link name, (x, y, z) [m], (x, y, z, w)), ...]``, base to wrist.
+        Read-only (forward kinematics, as every :meth:`step` computes for the grasp
+        point): calling it never changes the episode."""
+        self._check_open()
+        states = pybullet.getLinkStates(self._robot, self._moving_ids, computeForwardKinematics=1,
+                                        physicsClientId=self._cid)
+        return [(name, st[4], st[5]) for name, st in zip(self._moving_names, states, strict=True)]
 
     def obstacle_contact(self, *, ee_only: bool = False) -> bool:
         """True if the arm touches or penetrates the obstacle sphere (False without obstacle).

@@ -25,12 +25,23 @@ TOPICS = {
     "belief": "sa_qd_msgs/msg/Belief", "scenario": "sa_qd_msgs/msg/Scenario",
     "result": "sa_qd_msgs/msg/EvaluationResult",
 }
+#: The visualization topics (absolute names, sa_qd_worker/ros/viz.py).
+VIZ = {"/tf": "tf2_msgs/msg/TFMessage", "/tf_static": "tf2_msgs/msg/TFMessage",
+       "/robot_description": "std_msgs/msg/String", "/scene_markers": "visualization_msgs/msg/MarkerArray"}
 
 
 def _expected_counts(ticks: int) -> dict[str, int]:
     per_tick = {"clock", "joint_states", "ee_pose", "human/cmd_vel", "cmd_vel"}
     out = {f"{NS}/{t}": (ticks if t in per_tick else 1) for t in TOPICS}
     out[f"{NS}/belief"] = ticks + 1  # the ready signal, then one per tick
+    out.update({"/tf": ticks, "/tf_static": 1, "/robot_description": 1})
+    return out
+
+
+def _without_markers(counts: Counter) -> dict[str, int]:
+    """The counts but ``/scene_markers`` (one at the start, then one per belief change)."""
+    out = dict(counts)
+    assert 1 <= out.pop("/scene_markers") <= out[f"{NS}/belief"]
     return out
 
 
@@ -41,6 +52,7 @@ def test_bag_per_evaluation_read_by_both_readers(start_worker, tmp_path):
 
     from sa_qd_worker.ros.bag import typestore
     from sa_qd_worker.ros.ros_client import WorkerClient
+    from sa_qd_worker.ros.viz import tf_tree_problems
 
     start_worker()
     results = []
@@ -57,9 +69,9 @@ def test_bag_per_evaluation_read_by_both_readers(start_worker, tmp_path):
         # rosbags AnyReader: every topic, the right types and counts, the result last.
         with AnyReader([path], default_typestore=typestore()) as reader:
             types = {c.topic: c.msgtype for c in reader.connections}
-            assert types == {f"{NS}/{t}": mt for t, mt in TOPICS.items()}
+            assert types == {**{f"{NS}/{t}": mt for t, mt in TOPICS.items()}, **VIZ}
             counts = Counter(c.topic for c, _, _ in reader.messages())
-            assert dict(counts) == _expected_counts(res["ticks"])
+            assert _without_markers(counts) == _expected_counts(res["ticks"])
             for conn, _, raw in reader.messages():  # every message deserializes
                 reader.deserialize(raw, conn.msgtype)
             last = list(reader.messages())[-1]
@@ -78,12 +90,17 @@ def test_bag_per_evaluation_read_by_both_readers(start_worker, tmp_path):
                 decoded[channel.topic] += 1
                 if channel.topic.endswith("/result"):
                     result = msg
-        assert dict(decoded) == _expected_counts(res["ticks"])
+        assert dict(decoded) == dict(counts)
+        # Every marker's frame and every URDF link reaches base_link through /tf, /tf_static.
+        assert tf_tree_problems(path) == []
         assert result.outcome == res["outcome"] and result.assessment == res["assessment"]
         assert list(result.measures.names) == list(res["measures"])
 
 
 def test_bag_compression_none_and_record_false(start_worker, tmp_path):
+    from rosbags.highlevel import AnyReader
+
+    from sa_qd_worker.ros.bag import typestore
     from sa_qd_worker.ros.ros_client import WorkerClient
 
     start_worker()
@@ -91,10 +108,15 @@ def test_bag_compression_none_and_record_false(start_worker, tmp_path):
         plain = client.evaluate(SCENARIOS["two_goals"], options={"compression": "none"}, timeout_s=60)
         zstd = client.evaluate(SCENARIOS["two_goals"], options={"compression": "zstd"}, timeout_s=60)
         off = client.evaluate(SCENARIOS["two_goals"], options={"record": False}, timeout_s=60)
+        no_viz = client.evaluate(SCENARIOS["two_goals"], options={"record_viz": False}, timeout_s=60)
     size = {k: sum(p.stat().st_size for p in Path(r["bag_path"]).glob("*.mcap")) for k, r in
             (("none", plain), ("zstd", zstd))}
     assert size["zstd"] < size["none"]
     assert off["bag_path"] == ""
+    with AnyReader([Path(no_viz["bag_path"])], default_typestore=typestore()) as reader:
+        assert not {c.topic for c in reader.connections} & set(VIZ)
+    assert {k: v for k, v in no_viz.items() if k not in ("wall_time", "bag_path")} == \
+        {k: v for k, v in zstd.items() if k not in ("wall_time", "bag_path")}
 
 
 def test_killed_worker_leaves_only_a_partial_bag(start_worker, tmp_path):

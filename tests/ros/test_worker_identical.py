@@ -37,6 +37,22 @@ def test_ros_matches_in_process_every_policy(start_worker):
                 assert ros["advance_rule"] == rule
 
 
+def test_recording_viz_changes_nothing(start_worker):
+    """Bags with the visualization topics (/tf read from PyBullet every tick, markers): the
+    results stay bit-identical to the in-process ones, in both sim modes."""
+    from sa_qd_worker.ros.ros_client import WorkerClient
+    from sa_qd_worker.sim.episode import evaluate_scenario
+
+    start_worker()
+    with WorkerClient(worker_id="w1", discover_timeout_s=20) as client:
+        for sim in ("kinematic", "dynamic"):
+            for name, scenario in SCENARIOS.items():
+                ros = client.evaluate(scenario, policy="ho", options={"sim": sim, "record_viz": True}, timeout_s=60)
+                ref = evaluate_scenario(scenario, {"policy": "ho", "sim": sim})
+                assert _compare(ros, ref) == {}, f"{sim} / {name}"
+                assert ros["bag_path"]
+
+
 def test_ros_matches_in_process_separate_processes(start_worker):
     """Same with the human and assistance nodes in their own processes (policy switched
     through the assistance node's parameter service), and at another rate."""
