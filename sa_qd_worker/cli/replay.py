@@ -8,8 +8,14 @@
   mode and rate, and report whether the result is identical to the stored one (exit 0 if
   identical, 1 if not).
 * ``--plot OUT.png``: draw the recorded episode (top view and belief over time).
+* ``--video OUT.gif|OUT.mp4|OUT.png``: render the arm (from the recorded joint states),
+  bottles, obstacle and the user's waypoints with PyBullet's CPU renderer, the belief as
+  bars, at ``--fps`` frames per second of sim time (MP4 needs ffmpeg; PNG = the last frame).
 
-``--resimulate`` / ``--plot`` replace the playback unless ``--play`` is also given.
+``--resimulate`` / ``--plot`` / ``--video`` replace the playback unless ``--play`` is also
+given. Playback publishes the visualization topics (``/tf``, ``/scene_markers``, ...) only
+where their Python message packages (``tf2_msgs``, ``visualization_msgs``) are installed;
+it skips (and reports) topics of any type it cannot import.
 Prints one JSON object with what was done.
 """
 
@@ -33,7 +39,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--resimulate", action="store_true",
                    help="re-run the stored scenario in-process and report whether the result is identical")
     p.add_argument("--plot", metavar="OUT.png", help="draw the recorded episode")
-    p.add_argument("--play", action="store_true", help="also play back with --resimulate / --plot")
+    p.add_argument("--video", metavar="OUT.gif", help="render the episode: .gif, .mp4 (needs ffmpeg) or .png")
+    p.add_argument("--fps", type=float, default=10.0, help="--video: frames per second of sim time (default 10)")
+    p.add_argument("--size", default="320x240", metavar="WxH", help="--video: image size (default 320x240)")
+    p.add_argument("--play", action="store_true", help="also play back with --resimulate / --plot / --video")
     p.add_argument("--ros-args", dest="ros_args", nargs=argparse.REMAINDER, default=[],
                    help="ROS arguments of the replay node (e.g. -r /old/topic:=/new/topic)")
 
@@ -41,6 +50,14 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def _msg_class(msgtype: str) -> type:
     pkg, kind, name = msgtype.split("/")
     return getattr(importlib.import_module(f"{pkg}.{kind}"), name)
+
+
+def _importable(msgtype: str) -> bool:
+    try:
+        _msg_class(msgtype)
+    except (ImportError, AttributeError):
+        return False
+    return True
 
 
 def _load(bag: Path) -> tuple[list[tuple[str, str, int, bytes]], dict[str, bool]]:
@@ -76,6 +93,8 @@ def play(msgs: list[tuple[str, str, int, bytes]], latched: dict[str, bool], *, r
     rclpy.init(args=["sa-qd-replay", "--ros-args", *ros_args])
     node = rclpy.create_node("sa_qd_replay")
     counts: dict[str, int] = {}
+    skipped = sorted({f"{topic} ({msgtype})" for topic, msgtype, _, _ in msgs if not _importable(msgtype)})
+    msgs = [m for m in msgs if _importable(m[1])]
     try:
         pubs = {}
         for topic, msgtype, _, _ in msgs:
@@ -111,7 +130,7 @@ def play(msgs: list[tuple[str, str, int, bytes]], latched: dict[str, bool], *, r
         node.destroy_node()
         rclpy.try_shutdown()
     return {"published": sum(counts.values()), "topics": counts, "duration_s": duration,
-            "subscribers_at_start": matched, "waited_s": waited}
+            "subscribers_at_start": matched, "waited_s": waited, "skipped": skipped}
 
 
 def resimulate(msgs: list) -> dict[str, Any]:
@@ -159,6 +178,61 @@ def plot(msgs: list, out: str) -> None:
     plot_episode(scenario, trace, result, out)
 
 
+def video(msgs: list, out: str, *, fps: float, size: str) -> dict[str, Any]:
+    """Render the recorded joint states at ``fps`` frames per second of sim time."""
+    from sa_qd_assist.core.scenario import Scenario, build_scene
+    from sa_qd_assist.ros import conversions as cv
+    from sa_qd_worker.sim.human_model import SimulatedHuman
+    from sa_qd_worker.sim.render import EpisodeRenderer, VideoError, write_video
+
+    if not fps > 0:
+        raise VideoError(f"--fps: expected a value > 0, got {fps}")
+    try:
+        width, height = (int(v) for v in size.lower().split("x"))
+        if not (16 <= width <= 4096 and 16 <= height <= 4096):
+            raise ValueError
+    except ValueError:
+        raise VideoError(f"--size: expected WxH in pixels (16..4096), got {size!r}") from None
+    t0 = time.perf_counter()
+    scenarios = _only(msgs, "scenario", "sa_qd_msgs/msg/Scenario")
+    if not scenarios:
+        raise VideoError("the bag holds no scenario message (not an evaluation bag?)")
+    scenario = Scenario.from_dict(cv.scenario_dict_from_msg(scenarios[0]))
+    scene = build_scene(scenario)
+    states = _only(msgs, "joint_states", "sensor_msgs/msg/JointState")
+    beliefs = [(cv.stamp_ns(b), list(b.probabilities)) for b in _only(msgs, "belief", "sa_qd_msgs/msg/Belief")]
+    results = _only(msgs, "result", "sa_qd_msgs/msg/EvaluationResult")
+    outcome = results[-1].outcome if results else ""
+    starts = _only(msgs, "episode_start", "sa_qd_msgs/msg/EpisodeStart")
+    rule = starts[0].advance_rule if starts and starts[0].advance_rule else None
+    kwargs = {"advance_rule": rule} if rule else {}
+    waypoints = SimulatedHuman(scenario, scene, **kwargs).waypoints
+    step_ns = 1e9 / fps
+    picked, next_t = [], 0.0
+    for i, st in enumerate(states):  # one state per frame period, and always the last one
+        t = cv.stamp_ns(st)
+        if t >= next_t or i == len(states) - 1:
+            picked.append(st)
+            next_t = t + step_ns
+    if Path(out).suffix.lower() == ".png":  # one picture: the last state only
+        picked = picked[-1:]
+    frames = []
+    with EpisodeRenderer(scene, waypoints=waypoints, human_goal=scenario.human_goal,
+                         width=width, height=height) as renderer:
+        bi, belief = 0, None
+        for n, st in enumerate(picked):
+            t = cv.stamp_ns(st)
+            while bi < len(beliefs) and beliefs[bi][0] <= t:
+                belief = beliefs[bi][1]
+                bi += 1
+            caption = f"t = {t / 1e9:5.2f} s" + (f"  {outcome}" if n == len(picked) - 1 and outcome else "")
+            frames.append(renderer.render(dict(zip(st.name, st.position, strict=True)), belief=belief,
+                                          caption=caption))
+    path = write_video(frames, out, fps=fps)
+    return {"path": str(path), "frames": len(frames), "bytes": path.stat().st_size,
+            "seconds": round(time.perf_counter() - t0, 3)}
+
+
 def run(args: argparse.Namespace) -> int:
     bag = Path(args.bag)
     if bag.name.endswith(".partial") or not (bag / "metadata.yaml").is_file():
@@ -178,10 +252,12 @@ def run(args: argparse.Namespace) -> int:
         if args.plot:
             plot(msgs, args.plot)
             out["plot"] = args.plot
+        if args.video:
+            out["video"] = video(msgs, args.video, fps=args.fps, size=args.size)
     except ValueError as exc:
         print(f"sa-qd replay: {exc}", file=sys.stderr)
         return 2
-    if args.play or not (args.resimulate or args.plot):
+    if args.play or not (args.resimulate or args.plot or args.video):
         try:
             out["play"] = play(msgs, latched, rate=args.speed, delay=args.delay, ros_args=args.ros_args,
                                wait_for=args.wait_for)

@@ -63,7 +63,11 @@ def test_replay_republishes_recorded_messages(start_worker, start_node, ros_grou
     # recorded pace: ticks / 40 Hz of sim time, at 4x
     assert summary["play"]["duration_s"] == pytest.approx(ticks / 40.0 / 4.0, abs=0.3)
     assert elapsed > ticks / 40.0 / 4.0
-    assert summary["play"]["published"] == sum(len(v) for v in expected.values())
+    # topics of a type without a Python package here (tf2_msgs, visualization_msgs) are skipped
+    skipped = summary["play"]["skipped"]
+    playable = {t: v for t, v in expected.items() if not any(s.startswith(f"{t} (") for s in skipped)}
+    assert summary["play"]["published"] == sum(len(v) for v in playable.values())
+    assert f"{ns}/ee_pose" in playable and "/robot_description" in playable
     time.sleep(0.5)
     ros_group.end(counter)
     seen = json.loads(out.read_text())
@@ -83,4 +87,32 @@ def test_replay_resimulate_and_plot(start_worker, ros_group, tmp_path):
     assert report["resimulate"]["policy"] == "blend-aggressive"
     assert png.stat().st_size > 10_000
     assert "play" not in report
+
+
+def test_replay_video(start_worker, ros_group, tmp_path):
+    """--video: a GIF of the recorded joint states at --fps of sim time, a PNG of the last
+    state; MP4 without ffmpeg is a clear error (exit 2)."""
+    import shutil
+
+    from PIL import Image
+
+    bag = _evaluate_one(start_worker, ros_group, None)
+    ticks = len(_bag_hashes(bag)["/sa_qd/workers/w1/joint_states"])
+    for name, size in (("episode.gif", "160x120"), ("last.png", "200x150")):
+        out = subprocess.run([sys.executable, "-m", "sa_qd_master.cli.main", "replay", str(bag), "--video",
+                              str(tmp_path / name), "--fps", "10", "--size", size],
+                             capture_output=True, text=True, timeout=120, cwd=str(ROOT))
+        assert out.returncode == 0, out.stderr
+        report = json.loads(out.stdout.strip().splitlines()[-1])["video"]
+        with Image.open(tmp_path / name) as im:
+            assert im.size == tuple(int(v) for v in size.split("x"))
+            frames = getattr(im, "n_frames", 1)
+        if name.endswith(".gif"):  # 10 fps of a 40 Hz recording: every 4th state, and the last
+            assert frames == report["frames"] and abs(frames - ticks / 4) <= 2
+        else:
+            assert frames == report["frames"] == 1
+    if shutil.which("ffmpeg") is None:
+        out = subprocess.run([sys.executable, "-m", "sa_qd_master.cli.main", "replay", str(bag), "--video",
+                              str(tmp_path / "x.mp4")], capture_output=True, text=True, timeout=120, cwd=str(ROOT))
+        assert out.returncode == 2 and "MP4 needs ffmpeg" in out.stderr
 
