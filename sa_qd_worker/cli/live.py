@@ -2,7 +2,11 @@
 
 The simulated human is replaced by a joystick: a joy teleop node maps ``sensor_msgs/Joy``
 from ``--joy-topic`` (default ``/joy``) to the human Twist, or any node publishes that Twist
-on ``--twist-topic``. The arm node runs at ``--rate`` Hz of wall-clock time and the
+on ``--twist-topic`` (``--twist-stamped`` for a ``TwistStamped``, e.g. Jazzy's
+``teleop_twist_keyboard`` with ``-p stamped:=true``). Either way the user's input goes
+through the user input node (:mod:`sa_qd_worker.ros.user_input_node`), which clips the
+translation to ``--max-speed`` (default 0.05 m/s, the simulated user's top speed: a
+keyboard teleop's 0.5 m/s would drive the arm past the objects). The arm node runs at ``--rate`` Hz of wall-clock time and the
 assistance node pairs each pose with the latest human Twist (sample-and-hold). Before
 tick 0 it waits for the assistance node only (no acknowledgement is asked of a
 joystick). The result is printed as JSON and written, with every topic, into a bag
@@ -30,6 +34,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     src = p.add_mutually_exclusive_group()
     src.add_argument("--joy-topic", default=None, help="sensor_msgs/Joy input (default /joy)")
     src.add_argument("--twist-topic", default=None, help="take the human's geometry_msgs/Twist from this topic")
+    p.add_argument("--twist-stamped", action="store_true",
+                   help="--twist-topic carries geometry_msgs/TwistStamped (default: Twist)")
+    p.add_argument("--max-speed", type=float, default=None, metavar="M_S",
+                   help="clip the user's translation to this norm [m/s] (default 0.05, the simulated user's)")
     p.add_argument("--joy-config", default=str(CONFIG), help="joy teleop parameter YAML (default: the shipped one)")
     p.add_argument("--policy", choices=POLICY_NAMES, default="ho", help="assistance policy (default ho)")
     p.add_argument("--rate", type=float, default=None, metavar="HZ", help="control rate [Hz] (default 40)")
@@ -53,6 +61,13 @@ def run(args: argparse.Namespace) -> int:
         rate = DEFAULT_RATE_HZ if args.rate is None else float(args.rate)
         if not 1.0 <= rate <= 1000.0:
             raise ValueError(f"--rate: expected a rate in [1, 1000] Hz, got {rate}")
+        from sa_qd_worker.sim.joy_mapping import USER_MAX_SPEED
+
+        max_speed = USER_MAX_SPEED if args.max_speed is None else float(args.max_speed)
+        if not 0.0 <= max_speed <= 1.0:
+            raise ValueError(f"--max-speed: expected a speed in [0, 1] m/s, got {max_speed}")
+        if args.twist_stamped and args.twist_topic is None:
+            raise ValueError("--twist-stamped: needs --twist-topic")
         if args.twist_topic is None and not Path(args.joy_config).is_file():
             raise ValueError(f"--joy-config: {args.joy_config} not found")
     except (ScenarioError, ValueError) as exc:
@@ -69,18 +84,24 @@ def run(args: argparse.Namespace) -> int:
     from sa_qd_worker.ros.arm_node import ArmNode, EpisodeConfig
     from sa_qd_worker.ros.bag import EvaluationBag, default_bag_dir, msgtype_name
     from sa_qd_worker.ros.joy_teleop_node import JoyTeleopNode
+    from sa_qd_worker.ros.user_input_node import INPUT_TOPIC, UserInputNode
 
     rclpy.init(args=["sa-qd-live", "--ros-args", *args.ros_args])
     ns = args.namespace
-    user_remap = ["--ros-args", "-r", f"{TOPICS['user_cmd']}:={args.twist_topic}"] if args.twist_topic else None
-    arm = ArmNode(namespace=ns, cli_args=user_remap, parameter_overrides=[Parameter("sim", value=args.sim)])
-    assist = AssistanceNode(namespace=ns, cli_args=user_remap, parameter_overrides=[
+    arm = ArmNode(namespace=ns, parameter_overrides=[Parameter("sim", value=args.sim)])
+    assist = AssistanceNode(namespace=ns, parameter_overrides=[
         Parameter("policy", value=args.policy), Parameter("mode", value="live")])
-    nodes: list[Any] = [arm, assist]
+    # the user's raw twist (a teleop's topic, or the joy teleop's output) -> clipped human/cmd_vel
+    user = UserInputNode(namespace=ns,
+                         cli_args=["--ros-args", "-r", f"{INPUT_TOPIC}:={args.twist_topic or INPUT_TOPIC}"],
+                         parameter_overrides=[Parameter("stamped", value=bool(args.twist_stamped)),
+                                              Parameter("max_speed", value=max_speed)])
+    nodes: list[Any] = [arm, assist, user]
     joy = None
     if args.twist_topic is None:
         joy = JoyTeleopNode(namespace=ns, cli_args=["--ros-args", "--params-file", args.joy_config,
-                                                    "-r", f"{TOPICS['joy']}:={args.joy_topic or '/joy'}"])
+                                                    "-r", f"{TOPICS['joy']}:={args.joy_topic or '/joy'}",
+                                                    "-r", f"{TOPICS['user_cmd']}:={INPUT_TOPIC}"])
         nodes.append(joy)
     executor = SingleThreadedExecutor()
     for node in nodes:
@@ -119,11 +140,14 @@ def run(args: argparse.Namespace) -> int:
                            need_belief=False, ready_timeout_s=args.ready_timeout, sim=args.sim)
     arm.start_episode(scenario, config, on_done=done, recorder=recorder)
     print(json.dumps({"event": "started", "namespace": ns, "episode": arm.episode_id,
-                      "human_input": args.twist_topic or (args.joy_topic or "/joy")}), flush=True)
+                      "human_input": args.twist_topic or (args.joy_topic or "/joy"),
+                      "stamped": bool(args.twist_stamped), "max_speed": max_speed}), flush=True)
 
     def on_exit() -> None:
         if joy is not None and rclpy.ok():
             joy.stop()
+        if rclpy.ok():
+            user.stop()
 
     spin_until_shutdown(nodes, executor=executor, on_exit=on_exit)
     result, error = outcome.get("result"), outcome.get("error", "interrupted")

@@ -26,7 +26,37 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["ANGULAR_KEYS", "LINEAR_KEYS", "JoyMapping", "JoyTeleop"]
+from sa_qd_worker.sim.human_model import HUMAN_CLIP_NORM, USER_TRANSLATION_SCALE
+
+__all__ = ["ANGULAR_KEYS", "LINEAR_KEYS", "USER_MAX_SPEED", "JoyMapping", "JoyTeleop", "clip_user_twist"]
+
+#: The simulated user's top speed [m/s] (its clip norm times the reference's input
+#: scaling): real user input is clipped to it by default (``sa-qd live --max-speed``).
+USER_MAX_SPEED: float = HUMAN_CLIP_NORM * USER_TRANSLATION_SCALE
+
+
+def clip_user_twist(twist: Sequence[float], max_speed: float = USER_MAX_SPEED) -> np.ndarray:
+    """A real user's twist limited like the simulated user's: the translation (linear x, y,
+    z) scaled down to norm ``max_speed`` [m/s] if longer, direction kept; rotation zeroed
+    (the policies hold the gripper's orientation). Non-finite input gives a zero twist.
+
+    Raises:
+        ValueError: ``twist`` is not 6 numbers, or ``max_speed`` is not a finite value >= 0.
+    """
+    if not (math.isfinite(max_speed) and max_speed >= 0.0):
+        raise ValueError(f"max_speed: expected a finite speed >= 0 [m/s], got {max_speed!r}")
+    v = np.asarray(twist, dtype=np.float64)
+    if v.shape != (6,):
+        raise ValueError(f"twist: expected 6 numbers, got shape {v.shape}")
+    out = np.zeros(6)
+    if not np.all(np.isfinite(v[:3])):
+        return out
+    out[:3] = v[:3]
+    norm = math.sqrt(float(out[:3] @ out[:3]))
+    if norm > max_speed:
+        out[:3] *= max_speed / norm
+    return out
+
 
 #: Parameter sub-keys of ``axis_linear`` / ``scale_linear`` (-> twist linear x, y, z).
 LINEAR_KEYS: tuple[str, str, str] = ("x", "y", "z")

@@ -94,3 +94,23 @@ def test_yaml_default_config_matches_defaults_and_comments_every_value():
     value_lines = [ln for ln in text.splitlines() if ":" in ln and not ln.lstrip().startswith("#")
                    and not ln.strip().endswith(":") and "ros__parameters" not in ln]
     assert value_lines and all("#" in ln for ln in value_lines)
+
+
+def test_clip_user_twist_limits_translation_keeps_direction():
+    import numpy as np
+
+    from sa_qd_worker.sim.joy_mapping import USER_MAX_SPEED, clip_user_twist
+
+    assert USER_MAX_SPEED == pytest.approx(0.05)
+    keyboard = clip_user_twist([0.5, 0.0, 0.0, 0.0, 0.0, 1.0])  # teleop_twist_keyboard's default 'i'
+    assert keyboard.tolist() == pytest.approx([0.05, 0.0, 0.0, 0.0, 0.0, 0.0])
+    diag = clip_user_twist([0.3, -0.4, 0.0, 0.1, 0.0, 0.0])
+    assert np.linalg.norm(diag[:3]) == pytest.approx(0.05) and diag[:2].tolist() == pytest.approx([0.03, -0.04])
+    slow = clip_user_twist([0.01, 0.02, 0.0, 0.0, 0.0, 0.0])
+    assert slow.tolist() == [0.01, 0.02, 0.0, 0.0, 0.0, 0.0]  # below the limit: unchanged
+    assert clip_user_twist([0.5, 0, 0, 0, 0, 0], 0.1)[0] == pytest.approx(0.1)
+    assert clip_user_twist([float("nan"), 0, 0, 0, 0, 0]).tolist() == [0.0] * 6
+    with pytest.raises(ValueError, match="max_speed"):
+        clip_user_twist([0.0] * 6, -1.0)
+    with pytest.raises(ValueError, match="6 numbers"):
+        clip_user_twist([0.0] * 3)
