@@ -6,7 +6,8 @@ on ``--twist-topic`` (``--twist-stamped`` for a ``TwistStamped``, e.g. Jazzy's
 ``teleop_twist_keyboard`` with ``-p stamped:=true``). Either way the user's input goes
 through the user input node (:mod:`sa_qd_worker.ros.user_input_node`), which clips the
 translation to ``--max-speed`` (default 0.05 m/s, the simulated user's top speed: a
-keyboard teleop's 0.5 m/s would drive the arm past the objects). The arm node runs at ``--rate`` Hz of wall-clock time and the
+keyboard teleop's 0.5 m/s would drive the arm past the objects). The arm node runs at
+``--rate`` Hz of wall-clock time and the
 assistance node pairs each pose with the latest human Twist (sample-and-hold). Before
 tick 0 it waits for the assistance node only (no acknowledgement is asked of a
 joystick). The result is printed as JSON and written, with every topic, into a bag
