@@ -4,7 +4,8 @@
 #   table1: 3 spaces x MAP-Elites, CMA-ES, random (5 trials) + CMA-ME, CMA-MAE (3 trials), 10,000 each;
 #   obstacle: MAP-Elites, 20,000 evaluations per policy.
 # Run directories (logs, checkpoints, bags) go to runs/paper (not committed); the summaries
-# (config.toml, progress.csv, archive.csv, elites.csv) to results/paper-budget/, committed.
+# (sa_qd_master/runs/summary.py: config, progress, archive, elites, per-cell counts) to
+# results/paper-budget/, committed; `sa-qd report results/paper-budget/*` reads them.
 # Killed at any point, the next call resumes the unfinished trial (sa-qd experiment resumes)
 # and skips the finished ones. Usage: [PARTS="table1 obstacle"] [SUMMARY_REPO=DIR] scripts/paper_budget.sh [--no-commit]
 set -euo pipefail
@@ -20,27 +21,24 @@ COMMIT=1
 [ "${1:-}" = "--no-commit" ] && COMMIT=0
 PROCS="${PROCS:-2}"
 
-export_trial() {  # export_trial EXPERIMENT_DIR RELATIVE_TRIAL_DIR
-  local src="$1/$2" dst="$SUMMARY/$(basename "$1")/$2"
-  [ -f "$src/archive.csv" ] || return 0            # written only when the trial finished
-  [ -f "$dst/archive.csv" ] && cmp -s "$src/archive.csv" "$dst/archive.csv" && return 0
-  mkdir -p "$dst"
-  cp "$src/config.toml" "$src/progress.csv" "$src/archive.csv" "$src/elites.csv" "$dst/"
+export_trials() {  # export_trials EXPERIMENT_DIR: summaries of its finished trials, committed
+  local src="$1" dst="$SUMMARY/$(basename "$1")" written
+  written=$(PYTHONPATH="${PYTHONPATH:-$ROOT}" "$(dirname "$SAQD")/python" "$ROOT/scripts/export_summaries.py" "$src" "$dst")
+  [ -n "$written" ] || return 0
+  echo "$written" | sed 's/^/[paper_budget] exported /'
   if [ "$COMMIT" = 1 ]; then
     for _ in 1 2 3 4 5; do
-      git -C "$SUMMARY_REPO" add "$dst" && git -C "$SUMMARY_REPO" commit -q -m "paper budget: $(basename "$1") $2 finished (summary)" -- "$dst" && break
+      git -C "$SUMMARY_REPO" add "$dst" && \
+        git -C "$SUMMARY_REPO" commit -q -m "paper budget: $(echo "$written" | wc -l) finished trial(s) of $(basename "$1") (summaries)" -- "$dst" && break
       sleep 2  # another git process holds the index lock
     done
   fi
-  echo "[paper_budget] exported $dst"
 }
 
 run_cell() {  # run_cell EXPERIMENT OUT TRIAL ARGS...
   local exp=$1 out=$2 trial=$3; shift 3
   "$SAQD" experiment "$exp" --trials 1 --first-trial "$trial" --out "$out" --procs "$PROCS" --no-plots "$@"
-  for d in "$out"/*/*/trial-"$trial"; do
-    [ -d "$d" ] && export_trial "$out" "${d#"$out"/}"
-  done
+  export_trials "$out"
 }
 
 PARTS="${PARTS:-table1 obstacle}"  # which experiments, in order

@@ -20,6 +20,7 @@ from sa_qd_master.runs.config import ConfigError, RunConfig
 from sa_qd_master.runs.evaluation_record import EvaluationRecord, read_records
 from sa_qd_master.runs.experiments import TrialStatus, space_label, trial_status
 from sa_qd_master.runs.run_dir import RunDir
+from sa_qd_master.runs.summary import is_summary, read_summary
 
 __all__ = ["Run", "discover", "time_limit"]
 
@@ -69,12 +70,33 @@ class Run:
             self._archive = load_run_archive(RunDir(self.path), self.config)
         return self._archive
 
+    @property
+    def is_summary(self) -> bool:
+        """A committed summary of a finished trial (no log; :mod:`sa_qd_master.runs.summary`)."""
+        return is_summary(self.path)
+
     def records(self) -> dict[int, EvaluationRecord]:
-        """Log records of the archive's elites by evaluation id."""
+        """Log records of the archive's elites by evaluation id (for a summary, rebuilt from
+        its elites: scenario from the parameters, the measures that need no episode)."""
         if self._records is None:
-            elite_ids = set(self.archive.data("eval_id").astype(int).tolist())
-            self._records = {r.id: r for r in read_records(RunDir(self.path).log_path) if r.id in elite_ids}
+            if self.is_summary:
+                self._records = _summary_records(self)
+            else:
+                elite_ids = set(self.archive.data("eval_id").astype(int).tolist())
+                self._records = {r.id: r for r in read_records(RunDir(self.path).log_path) if r.id in elite_ids}
         return self._records
+
+    def cell_counts(self) -> np.ndarray:
+        """(cells,) evaluations per archive cell (flat grid index), from the log or the summary."""
+        if self.is_summary:
+            return np.asarray(read_summary(self.path)["cell_counts"], dtype=np.int64)
+        from sa_qd_master.search.archive import make_archive
+
+        counts = np.zeros(self.space.cells, dtype=np.int64)
+        m = self.all_measures()
+        if len(m):
+            np.add.at(counts, make_archive(self.space, seed=0).index_of(m), 1)
+        return counts
 
     def all_measures(self) -> np.ndarray:
         """(evaluations, measure dims) measures of every logged evaluation, in log order."""
@@ -114,6 +136,28 @@ class Run:
         if name in rec.measures:
             return rec.measures[name]
         return rec.other_measures.get(name, float("nan"))
+
+
+def _summary_records(run: Run) -> dict[int, EvaluationRecord]:
+    from sa_qd_assist.core import measures as measures_mod
+
+    space, el = run.space, pd.read_csv(RunDir(run.path).elites_path)
+    names = list(space.encoding.names)
+    out: dict[int, EvaluationRecord] = {}
+    for row in el.to_dict("records"):
+        params = tuple(float(row[n]) for n in names)
+        sc = space.to_scenario(np.asarray(params))
+        other = {"human_variation": measures_mod.human_variation(sc)}
+        if sc.n_goals >= 2:
+            other["goal_distance"] = measures_mod.goal_distance(sc)
+        if sc.obstacle is not None:
+            other["objects_x_distance"] = measures_mod.objects_lateral_distance(sc)
+        axes = {n: float(row[n]) for n in space.measure_names}
+        eid = int(row["eval_id"])
+        out[eid] = EvaluationRecord(id=eid, run_id="", issued_before_tell=0, params=params, scenario=sc.to_dict(),
+                                    assessment=float(row["objective"]), measures=axes,
+                                    other_measures={k: v for k, v in other.items() if k not in axes})
+    return out
 
 
 def time_limit(config: RunConfig) -> float:

@@ -139,16 +139,8 @@ def pairwise_tests(df: pd.DataFrame, metric: str, order: Sequence[str]) -> list[
 
 
 def cell_counts(run: Run) -> np.ndarray:
-    """(dims...) evaluations per archive cell, from the log's measures."""
-    from sa_qd_master.search.archive import make_archive
-
-    space = run.space
-    a = make_archive(space, seed=0)
-    m = run.all_measures()
-    counts = np.zeros(int(np.prod(space.dims)), dtype=np.int64)
-    if len(m):
-        np.add.at(counts, a.index_of(m), 1)
-    return counts.reshape(space.dims)
+    """(dims...) evaluations per archive cell, from the log's measures (or the summary's counts)."""
+    return run.cell_counts().reshape(run.space.dims)
 
 
 def distortion_stats(counts: np.ndarray) -> dict[str, float]:

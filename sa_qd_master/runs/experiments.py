@@ -139,6 +139,15 @@ def trial_status(run_dir: str | Path, planned: RunConfig | None = None) -> Trial
         diffs = _config_diffs(stored, planned)
         if diffs:
             return TrialStatus("conflict", detail="holds another configuration: " + "; ".join(diffs))
+    from sa_qd_master.runs.summary import is_summary, read_summary
+
+    if is_summary(rd.path):  # a finished trial's committed summary (no log)
+        try:
+            n = int(read_summary(rd.path)["evaluations"])
+        except (ValueError, OSError) as exc:
+            return TrialStatus("conflict", detail=f"unreadable summary: {exc}")
+        return TrialStatus("done" if n >= stored.evaluations and rd.archive_path.exists() else "conflict", n,
+                           detail="" if n >= stored.evaluations else "a summary of an unfinished run")
     try:
         n = len(read_ids(rd.log_path))
     except (ValueError, OSError) as exc:

@@ -1,0 +1,59 @@
+"""A finished trial's summary reads like its run directory (real episodes, a tiny search)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from sa_qd_master.report.discovery import discover
+from sa_qd_master.runs.config import RunConfig
+from sa_qd_master.runs.local_evaluator import InProcessEvaluator
+from sa_qd_master.runs.search_loop import run_search
+from sa_qd_master.runs.summary import SUMMARY_FILE, is_summary, read_summary, write_summary
+from sa_qd_worker.sim.episode import evaluate_scenario
+
+
+@pytest.fixture(scope="module")
+def run_and_summary(tmp_path_factory):
+    base = tmp_path_factory.mktemp("summary")
+    run_dir = base / "runs" / "map-elites" / "trial-0"
+    cfg = RunConfig(algorithm="map-elites", space="distance-variation", goals=2, evaluations=40, seed=3)
+    cfg = cfg.with_overrides({"map_elites.n_init": 20})
+    with InProcessEvaluator(evaluate_scenario, n_procs=0) as ev:
+        run_search(cfg, ev, run_dir, progress=False, plots=False)
+    out = write_summary(run_dir, base / "summaries" / "map-elites" / "trial-0")
+    return run_dir, out
+
+
+def test_summary_holds_data_only_and_no_log(run_and_summary):
+    _, out = run_and_summary
+    names = sorted(p.name for p in out.iterdir())
+    assert names == ["archive.csv", "archive.npz", "config.toml", "elites.csv", "progress.csv", SUMMARY_FILE]
+    assert is_summary(out)
+    s = read_summary(out)
+    assert s["evaluations"] == 40 and sum(s["cell_counts"]) == 40
+
+
+def test_report_discovery_reads_a_summary_like_the_run(run_and_summary):
+    run_dir, out = run_and_summary
+    (full,), _ = discover([run_dir])
+    (summ,), _ = discover([out])
+    assert summ.finished and summ.status.recorded == 40
+    assert summ.metrics() == full.metrics()
+    np.testing.assert_array_equal(summ.cell_counts(), full.cell_counts())
+    recs, full_recs = summ.records(), full.records()
+    assert sorted(recs) == sorted(full_recs)
+    for i, r in recs.items():  # scenarios rebuilt from the parameters are the logged ones
+        assert r.scenario == full_recs[i].scenario and r.assessment == full_recs[i].assessment
+        assert r.measures == pytest.approx(full_recs[i].measures)  # the axes, as the archive holds them
+
+
+def test_damaged_summary_is_refused_with_its_name(run_and_summary, tmp_path):
+    import shutil
+
+    _, out = run_and_summary
+    bad = tmp_path / "bad"
+    shutil.copytree(out, bad)
+    (bad / SUMMARY_FILE).write_text('{"format": "other"}')
+    with pytest.raises(ValueError, match="summary"):
+        read_summary(bad)
