@@ -149,7 +149,7 @@ def test_parse_options():
     assert parse_options('{"advance_rule": "reference"}').advance_rule == "reference"
     for text, match in [("[1]", "expected a JSON object"), ('{"x": 1}', r"unknown key\(s\) x"),
                         ('{"rate_hz": 0.5}', r"rate_hz: 0.5 outside \[1, 1000\]"),
-                        ('{"rate_hz": true}', "rate_hz: expected a number"),
+                        ('{"rate_hz": true}', "rate_hz: expected a (finite )?number"),
                         ('{"sim": "fast"}', "sim: expected one of"),
                         ('{"record": 1}', "record: expected true or false"),
                         ('{"tick_timeout_s": 0}', r"tick_timeout_s: 0 outside \(0, inf\]"),
