@@ -16,13 +16,17 @@ ready_timeout_s    10          max wall time waiting for the nodes' ready signal
 policy             ""          same as the request's ``policy`` field (which wins)
 advance_rule       reference-near  the simulated user's waypoint-advance rule (sent to the human
                                node in ``EpisodeStart``)
+token              ""          the run token (``$SA_QD_RUN_TOKEN`` of the client); a worker started
+                               with one serves only requests that carry it (never recorded)
 =================  ==========  =======================================================
 """
 
 from __future__ import annotations
 
+import hmac
 import math
-from dataclasses import dataclass
+import os
+from dataclasses import dataclass, field
 from typing import Any
 
 from sa_qd_assist.core.bounded_json import loads_bounded
@@ -31,11 +35,15 @@ from sa_qd_worker.ros.bag import COMPRESSIONS
 from sa_qd_worker.sim.episode import DEFAULT_RATE_HZ, RATE_LIMITS_HZ, SIM_MODES
 from sa_qd_worker.sim.human_model import ADVANCE_RULES, DEFAULT_ADVANCE_RULE
 
-__all__ = ["ASSIST_CHOICES", "MAX_OPTIONS_CHARS", "MAX_RUN_ID_CHARS", "EvaluationOptions", "check_run_id",
-           "parse_options", "resolve_policy"]
+__all__ = ["ASSIST_CHOICES", "MAX_OPTIONS_CHARS", "MAX_RUN_ID_CHARS", "MAX_TOKEN_CHARS", "TOKEN_ENV",
+           "EvaluationOptions", "check_run_id", "check_token", "env_token", "parse_options", "resolve_policy"]
 
 #: Longest ``options_json`` accepted (the full set of options is ~200 characters).
 MAX_OPTIONS_CHARS = 4096
+#: Longest run token accepted.
+MAX_TOKEN_CHARS = 256
+#: Environment variable holding the run token on the master's and the workers' side.
+TOKEN_ENV = "SA_QD_RUN_TOKEN"
 #: Longest ``run_id`` accepted (the master's are 12 hex digits).
 MAX_RUN_ID_CHARS = 64
 
@@ -56,10 +64,11 @@ class EvaluationOptions:
     ready_timeout_s: float = 10.0
     policy: str = ""
     advance_rule: str = DEFAULT_ADVANCE_RULE
+    token: str = field(default="", repr=False)
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready dict of every option."""
-        return {k: getattr(self, k) for k in self.__dataclass_fields__}
+        """JSON-ready dict of every option but the token (this dict goes into bags)."""
+        return {k: getattr(self, k) for k in self.__dataclass_fields__ if k != "token"}
 
 
 def _positive(d: dict[str, Any], key: str, lo: float = 0.0, hi: float = math.inf, *, lo_open: bool = True) -> None:
@@ -128,9 +137,26 @@ def parse_options(text: str) -> EvaluationOptions:
     if "advance_rule" in d and d["advance_rule"] not in ADVANCE_RULES:
         raise ValueError(f"options_json.advance_rule: expected one of {', '.join(ADVANCE_RULES)}, "
                          f"got {d['advance_rule']!r}")
+    if "token" in d and (not isinstance(d["token"], str) or len(d["token"]) > MAX_TOKEN_CHARS):
+        raise ValueError(f"options_json.token: expected a string of at most {MAX_TOKEN_CHARS} characters")
     if "policy" in d and not isinstance(d["policy"], str):
         raise ValueError(f"options_json.policy: expected a string, got {_short(d['policy'])}")
     return EvaluationOptions(**d)
+
+
+def check_token(given: str, expected: str) -> None:
+    """Refuse a request whose token is not the worker's (a worker without one serves any).
+
+    Raises:
+        ValueError: the tokens differ (compared in constant time; neither is echoed).
+    """
+    if expected and not hmac.compare_digest(given.encode(), expected.encode()):
+        raise ValueError(f"token: this worker serves only requests carrying its run token (${TOKEN_ENV})")
+
+
+def env_token() -> str:
+    """The run token of this process's environment (``$SA_QD_RUN_TOKEN``; "" without one)."""
+    return os.environ.get(TOKEN_ENV, "")
 
 
 def resolve_policy(requested: str, *, worker_assist: str) -> str:

@@ -49,6 +49,11 @@ def make_request(scenario: Any, *, policy: str = "", options: Mapping[str, Any] 
     if "policy" in opts and not req.policy:
         req.policy = str(opts.pop("policy"))
     opts.pop("policy", None)
+    from sa_qd_worker.ros.request_options import env_token
+
+    token = env_token()
+    if token and "token" not in opts:  # the run token of this master / client ($SA_QD_RUN_TOKEN)
+        opts["token"] = token
     req.options_json = json.dumps(opts) if opts else ""
     return req
 

@@ -31,7 +31,14 @@ from sa_qd_msgs.msg import EvaluationResult
 from sa_qd_msgs.srv import EvaluateScenario
 from sa_qd_worker.ros.arm_node import ArmNode, EpisodeConfig
 from sa_qd_worker.ros.bag import BAG_FORMAT, EvaluationBag
-from sa_qd_worker.ros.request_options import EvaluationOptions, check_run_id, parse_options, resolve_policy
+from sa_qd_worker.ros.request_options import (
+    EvaluationOptions,
+    check_run_id,
+    check_token,
+    env_token,
+    parse_options,
+    resolve_policy,
+)
 
 __all__ = ["BAG_FORMAT", "SERVICE_NAME", "PolicySetter", "WorkerNode", "latency_stats"]
 
@@ -78,6 +85,7 @@ class WorkerNode(Node):
         self.arm = arm
         self.worker_id = worker_id
         self.assist = assist
+        self._token = env_token()  # $SA_QD_RUN_TOKEN at start-up: serve only requests carrying it
         self.set_policy = set_policy
         self._current_policy = assist
         self.bag_dir = bag_dir
@@ -145,6 +153,7 @@ class WorkerNode(Node):
         try:
             check_run_id(req.run_id)
             job.opts = opts = parse_options(req.options_json)
+            check_token(opts.token, self._token)
             job.policy = resolve_policy(req.policy or opts.policy, worker_assist=self.assist)
             job.scenario = Scenario.from_dict(cv.scenario_dict_from_msg(req.scenario))
             job.config = EpisodeConfig(rate_hz=opts.rate_hz, sim=opts.sim, lockstep=True,

@@ -169,3 +169,17 @@ def test_resolve_policy():
         resolve_policy("external", worker_assist="ho")
     with pytest.raises(ValueError, match="expected one of"):
         resolve_policy("hoo", worker_assist="ho")
+
+
+def test_run_token_is_parsed_checked_and_never_recorded():
+    from sa_qd_worker.ros.request_options import check_token, parse_options
+
+    opts = parse_options('{"token": "s3cret", "rate_hz": 20}')
+    assert opts.token == "s3cret" and "token" not in opts.to_dict() and "s3cret" not in repr(opts)
+    check_token("s3cret", "s3cret")
+    check_token("anything", "")  # a worker without a token serves any request
+    with pytest.raises(ValueError, match="run token") as err:
+        check_token("guess", "s3cret")
+    assert "s3cret" not in str(err.value) and "guess" not in str(err.value)
+    with pytest.raises(ValueError, match=r"options_json\.token"):
+        parse_options('{"token": 7}')
