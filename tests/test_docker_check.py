@@ -29,7 +29,7 @@ def test_docker_check(tmp_path):
         pytest.skip(f"needs a container engine: {why}")
     env = dict(os.environ, SA_QD_RUNS=str(tmp_path / "runs"), SA_QD_VENV=os.environ.get(
         "SA_QD_VENV", str(Path(sys.executable).parents[1])))
-    proc = subprocess.run([str(ROOT / "scripts" / "docker_check.sh"), "--evaluations", "150"], env=env,
+    proc = subprocess.run([str(ROOT / "scripts" / "docker_check.sh"), "--evaluations", "300"], env=env,
                           capture_output=True, text=True, timeout=3600)
     assert proc.returncode == 0, proc.stdout[-4000:] + proc.stderr[-4000:]
     assert "each exactly once" in proc.stdout and "elite bags open" in proc.stdout

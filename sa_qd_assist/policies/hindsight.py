@@ -1,5 +1,9 @@
 """Shared autonomy via hindsight optimization (Javdani et al.), reference constants.
 
+(Over 500 lines on purpose: the per-goal evaluator that HO and blending share holds both
+obstacle models on the scalar per-tick path, whose float operations are kept in one place so
+that results stay bit-identical.)
+
 Per control tick, for every goal and each of its target poses:
 
 * ``V`` at the current state: translation value of the distance ``d`` plus rotation value of the

@@ -1,5 +1,7 @@
 """The search loop: ask the search, dispatch to an evaluator pool, record, tell, resume.
 
+(About 500 lines: one state machine, the loop and its resume, kept together.)
+
 ``run_search(config, evaluator, run_dir)`` drives any :class:`~sa_qd_master.search.base.Search`
 against any :class:`Evaluator` (the ROS dispatcher, or
 :class:`~sa_qd_master.runs.local_evaluator.InProcessEvaluator`) until the budget is recorded.
