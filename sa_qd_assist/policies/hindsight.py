@@ -180,6 +180,26 @@ class RawEvaluation(NamedTuple):
         )
 
 
+def _goal_action(trans: costs.HuberTerm, rot: costs.HuberTerm, d: float, u: Vec3,
+                 r: tuple[float, float, float, float]) -> Twist:
+    """A goal's robot action (6,): translation ``-grad V = V'(d) * u / 40`` damped within 2 cm
+    (``d`` [m], ``u`` unit direction), rotation ``V'(theta) * axis / 0.05`` damped within
+    pi/12 (``r`` = rotation vector components and angle ``theta`` [rad])."""
+    ux, uy, uz = u
+    rx, ry, rz, th = r
+    gain = trans.slope(d) / costs.ROBOT_TRANSLATION_COST_MULTIPLIER
+    damp = min(1.0, d / costs.TRANSLATION_DAMPING_DISTANCE)
+    if th > 0.0:
+        ax, ay, az = rx / th, ry / th, rz / th
+    else:
+        ax = ay = az = 0.0
+    slope = rot.slope(th)
+    rot_damp = min(1.0, th / costs.ROTATION_DAMPING_ANGLE)
+    m = costs.ROBOT_ROTATION_COST_MULTIPLIER
+    return (gain * ux * damp, gain * uy * damp, gain * uz * damp,
+            slope * ax / m * rot_damp, slope * ay / m * rot_damp, slope * az / m * rot_damp)
+
+
 class GoalEvaluator:
     """Per-target V, Q and action of every goal of a scene (shared by HO and blending).
 
@@ -320,20 +340,7 @@ class GoalEvaluator:
                 dx, dy, dz = t[0] - pa[0], t[1] - pa[1], t[2] - pa[2]
                 n = math.sqrt(dx * dx + dy * dy + dz * dz)
                 ux, uy, uz = (dx / n, dy / n, dz / n) if n > 0.0 else (0.0, 0.0, 0.0)
-            gain = trans.slope(d_after) / costs.ROBOT_TRANSLATION_COST_MULTIPLIER
-            damp = min(1.0, d_after / costs.TRANSLATION_DAMPING_DISTANCE)
-            # rotation: -grad V = V'(theta) * (axis towards the target orientation), / 0.05, damped
-            if th_after > 0.0:
-                ax, ay, az = rx / th_after, ry / th_after, rz / th_after
-            else:
-                ax = ay = az = 0.0
-            slope = rot.slope(th_after)
-            rot_damp = min(1.0, th_after / costs.ROTATION_DAMPING_ANGLE)
-            m = costs.ROBOT_ROTATION_COST_MULTIPLIER
-            actions.append((
-                gain * ux * damp, gain * uy * damp, gain * uz * damp,
-                slope * ax / m * rot_damp, slope * ay / m * rot_damp, slope * az / m * rot_damp,
-            ))
+            actions.append(_goal_action(trans, rot, d_after, (ux, uy, uz), (rx, ry, rz, th_after)))
             values.append(best_v)
             q_values.append(best_q)
             best_targets.append(best_k)
@@ -373,19 +380,7 @@ class GoalEvaluator:
                 dx, dy, dz = aim[0] - p[0], aim[1] - p[1], aim[2] - p[2]
                 n = math.sqrt(dx * dx + dy * dy + dz * dz)
             ux, uy, uz = (dx / n, dy / n, dz / n) if n > 0.0 else (0.0, 0.0, 0.0)
-            gain = trans.slope(n) / costs.ROBOT_TRANSLATION_COST_MULTIPLIER
-            damp = min(1.0, n / costs.TRANSLATION_DAMPING_DISTANCE)
-            if th > 0.0:
-                ax, ay, az = rx / th, ry / th, rz / th
-            else:
-                ax = ay = az = 0.0
-            slope = rot.slope(th)
-            rot_damp = min(1.0, th / costs.ROTATION_DAMPING_ANGLE)
-            m = costs.ROBOT_ROTATION_COST_MULTIPLIER
-            actions.append((
-                gain * ux * damp, gain * uy * damp, gain * uz * damp,
-                slope * ax / m * rot_damp, slope * ay / m * rot_damp, slope * az / m * rot_damp,
-            ))
+            actions.append(_goal_action(trans, rot, n, (ux, uy, uz), (rx, ry, rz, th)))
             values.append(best_v)
             q_values.append(best_q)
             best_targets.append(best_k)
