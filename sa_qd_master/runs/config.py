@@ -290,6 +290,10 @@ _SECTIONS: dict[str, type[_Section]] = {
 }
 
 
+#: Config keys that may differ between a run's config.toml and the config resuming it.
+RESUME_FREE_KEYS = ("dispatch", "checkpoint_every")
+
+
 @dataclass(frozen=True)
 class RunConfig:
     """Everything a search run needs; validated on construction (raises ConfigError).
@@ -373,6 +377,26 @@ class RunConfig:
         options = getattr(self, row.section).to_dict() if row.section else None
         return registry.make_search(self.algorithm, self.make_space() if space is None else space,
                                     budget=self.evaluations, seed=self.seed, options=options)
+
+    def differences(self, other: RunConfig, *, other_word: str = "given") -> list[str]:
+        """What differs between this (a run's stored) config and ``other``, as
+        ``"key (stored in the run, other <other_word>)"`` lines; empty when a run of this
+        config may be resumed under ``other``.
+
+        Ignored: the keys free on resume (:data:`RESUME_FREE_KEYS`) and the sections
+        this run never reads (``[obstacle]`` outside the obstacle space, the other
+        algorithms' sections), so a run made before such a section's default changed
+        still resumes.
+        """
+        a, b = self.to_dict(), other.to_dict()
+        inert = {row.section for name, row in registry.ALGORITHMS.items()
+                 if row.section and row.section != registry.ALGORITHMS[self.algorithm].section}
+        if self.space != "obstacle":
+            inert.add("obstacle")
+        return [f"{k} ({a[k]!r} in the run, {b.get(k)!r} {other_word})" for k in a
+                if k not in RESUME_FREE_KEYS and not (k in inert and self.algorithm == other.algorithm
+                                                      and self.space == other.space)
+                and a[k] != b.get(k)]
 
     # --- dict / TOML ---------------------------------------------------------------
 

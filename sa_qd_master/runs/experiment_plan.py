@@ -54,10 +54,6 @@ DEFAULTS: dict[str, dict[str, Any]] = {
     "obstacle": {"trials": 1, "evaluations": 20_000, "out": "runs/obstacle"},
 }
 
-#: Config keys that may differ between a trial's config.toml and the plan (run_search's rule).
-_RESUME_FREE_KEYS = ("dispatch", "checkpoint_every")
-
-
 # --- labels ----------------------------------------------------------------------------
 
 def space_label(space: str, goals: int) -> str:

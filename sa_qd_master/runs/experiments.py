@@ -91,10 +91,6 @@ __all__ = [
     "write_plan",
 ]
 
-#: Config keys that may differ between a trial's config.toml and the plan (run_search's rule).
-_RESUME_FREE_KEYS = ("dispatch", "checkpoint_every")
-
-
 # --- trial state -----------------------------------------------------------------------
 
 @dataclass(frozen=True)
@@ -110,12 +106,6 @@ class TrialStatus:
     state: str
     recorded: int = 0
     detail: str = ""
-
-
-def _config_diffs(stored: RunConfig, planned: RunConfig) -> list[str]:
-    a, b = stored.to_dict(), planned.to_dict()
-    return [f"{k} ({a[k]!r} in the run, {b[k]!r} planned)" for k in a
-            if k not in _RESUME_FREE_KEYS and a[k] != b.get(k)]
 
 
 def trial_status(run_dir: str | Path, planned: RunConfig | None = None) -> TrialStatus:
@@ -136,7 +126,7 @@ def trial_status(run_dir: str | Path, planned: RunConfig | None = None) -> Trial
     except (ConfigError, OSError) as exc:
         return TrialStatus("conflict", detail=f"unreadable config.toml: {exc}")
     if planned is not None:
-        diffs = _config_diffs(stored, planned)
+        diffs = stored.differences(planned, other_word="planned")
         if diffs:
             return TrialStatus("conflict", detail="holds another configuration: " + "; ".join(diffs))
     from sa_qd_master.runs.summary import is_summary, read_summary

@@ -148,18 +148,6 @@ class _Flight:
     submitted_at: float = 0.0
 
 
-_RESUME_FREE_KEYS = ("dispatch", "checkpoint_every")
-
-
-def _config_diff(stored: RunConfig, given: RunConfig) -> list[str]:
-    a, b = stored.to_dict(), given.to_dict()
-    diffs = []
-    for key in a:
-        if key in _RESUME_FREE_KEYS:
-            continue
-        if a[key] != b[key]:
-            diffs.append(f"{key} ({a[key]!r} in the run, {b[key]!r} given)")
-    return diffs
 
 
 class _Loop:
@@ -474,7 +462,7 @@ def _run_locked(config: RunConfig | None, evaluator: Evaluator, rd: RunDir, *, r
     if resume:
         stored = rd.load_config()
         if config is not None:
-            diffs = _config_diff(stored, config)
+            diffs = stored.differences(config)
             if diffs:
                 raise ValueError("resume: the given config differs from the run's config.toml "
                                  "in: " + "; ".join(diffs))

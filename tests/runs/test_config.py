@@ -93,3 +93,27 @@ def test_advance_rule_is_a_named_run_option_carried_to_the_worker():
         RunConfig(advance_rule="near")
     opts = EvalOptions(run_id="r", advance_rule="proximity").worker_options()
     assert opts["advance_rule"] == "proximity"
+
+
+def test_differences_ignore_sections_the_run_never_reads():
+    """A Table 1 run made before the obstacle defaults changed still resumes; a change
+    the run reads (its own algorithm's section, the obstacle geometry of an obstacle
+    run, the budget) still conflicts."""
+    from sa_qd_master.runs.config import ObstacleSettings, MapElitesSettings, CMAESSettings
+
+    old_obstacle = ObstacleSettings(goal_y=0.15, obstacle_y=0.05, radius=0.03)
+    stored = RunConfig(space="distance-variation", obstacle=old_obstacle)
+    assert stored.differences(RunConfig(space="distance-variation")) == []
+    # another algorithm's section is not read by MAP-Elites
+    assert stored.differences(RunConfig(space="distance-variation",
+                                        cma_es=CMAESSettings(popsize=20))) == []
+    own = stored.differences(RunConfig(space="distance-variation",
+                                       map_elites=MapElitesSettings(n_init=50)))
+    assert len(own) == 1 and own[0].startswith("map_elites (")
+    assert [d.split(" ")[0] for d in stored.differences(RunConfig(space="distance-variation",
+                                                                  evaluations=5))] == ["evaluations"]
+    obstacle_run = RunConfig(space="obstacle", obstacle=old_obstacle)
+    diffs = obstacle_run.differences(RunConfig(space="obstacle"), other_word="planned")
+    assert len(diffs) == 1 and diffs[0].startswith("obstacle (") and diffs[0].endswith(" planned)")
+    # a change of space is named, and then every section counts again
+    assert "space" in [d.split(" ")[0] for d in stored.differences(RunConfig(space="obstacle"))]
