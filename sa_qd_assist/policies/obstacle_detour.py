@@ -28,6 +28,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 __all__ = ["PADDING", "ROBOT_EXTRA_STEP", "STEP", "detour_target", "repair_point", "segment_hits",
            "user_waypoints"]
 
@@ -41,6 +43,9 @@ STEP: float = 0.01
 ROBOT_EXTRA_STEP: float = 0.03
 _ROBOT_MAX_STEPS = 1000
 _USER_MAX_STEPS = 100
+#: Steps of a robot-side search tried one by one before the rest is tested at once (most
+#: sides clear within ~10 steps; a side facing the sphere beside the end effector never does).
+_SCALAR_STEPS = 16
 
 
 def _dist(a: Vec3, b: Vec3) -> float:
@@ -91,14 +96,49 @@ def repair_point(robot: Vec3, point: Vec3, target: Vec3, c: Vec3, radius: float,
     r = radius if _dist(robot, c) < radius + padding else radius + padding
     sides = []
     for sign in (1.0, -1.0):  # +Y first: it wins ties
-        q = point
-        for _ in range(_ROBOT_MAX_STEPS):
-            q = _shift(q, sign * STEP)
-            if not _blocked(robot, q, c, r):
-                break
-        q = _shift(q, sign * ROBOT_EXTRA_STEP)
+        q = _shift(_clear_side(robot, point, sign * STEP, c, r), sign * ROBOT_EXTRA_STEP)
         sides.append((_dist(robot, q) + _dist(q, target), q))
     return sides[0][1] if sides[0][0] <= sides[1][0] else sides[1][1]
+
+
+def _clear_side(robot: Vec3, point: Vec3, dy: float, c: Vec3, r: float) -> Vec3:
+    """``point`` shifted by ``dy`` until the segment from ``robot`` clears the sphere, at most
+    ``_ROBOT_MAX_STEPS`` times: the first ``_SCALAR_STEPS`` one by one, the rest in one numpy
+    pass (:func:`_blocked_along_y`, the same float operations in the same order, so the
+    same point to the bit as the step-by-step loop)."""
+    q = point
+    for _ in range(_SCALAR_STEPS):
+        q = _shift(q, dy)
+        if not _blocked(robot, q, c, r):
+            return q
+    ys = np.full(_ROBOT_MAX_STEPS - _SCALAR_STEPS + 1, dy)
+    ys[0] = q[1]
+    ys = np.add.accumulate(ys)[1:]  # sequential sums: q[1] + dy + dy + ...
+    clear = ~_blocked_along_y(robot, q[0], ys, q[2], c, r)
+    k = int(np.argmax(clear)) if clear.any() else len(ys) - 1
+    return (q[0], float(ys[k]), q[2])
+
+
+def _blocked_along_y(p1: Vec3, x: float, ys: np.ndarray, z: float, c: Vec3, r: float) -> np.ndarray:
+    """``_blocked(p1, (x, y, z), c, r)`` for every ``y`` of ``ys`` (shape (n,)): the float
+    operations of :func:`segment_hits`, element-wise, in its order."""
+    dx, dz = x - p1[0], z - p1[2]
+    dy = ys - p1[1]
+    d = np.sqrt(dx * dx + dy * dy + dz * dz)
+    ox, oy, oz = p1[0] - c[0], p1[1] - c[1], p1[2] - c[2]
+    inside1 = ox * ox + oy * oy + oz * oz - r * r
+    ex, ez = x - c[0], z - c[2]
+    ey = ys - c[1]
+    both_inside = (inside1 < 0.0) & (ex * ex + ey * ey + ez * ez - r * r < 0.0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        lx, ly, lz = dx / d, dy / d, dz / d
+        b = lx * ox + ly * oy + lz * oz
+        disc = b * b - inside1
+        root = np.sqrt(np.where(disc < 0.0, 0.0, disc))
+        s1, s2 = -b - root, -b + root
+    crosses = (disc >= 0.0) & (((0.0 <= s1) & (s1 <= d)) | ((0.0 <= s2) & (s2 <= d)))
+    at_p1 = d == 0.0  # segment_hits' zero-length case
+    return np.where(at_p1, math.sqrt(ox * ox + oy * oy + oz * oz) < r, both_inside | crosses)
 
 
 def detour_target(robot: Vec3, target: Vec3, c: Vec3, radius: float,
