@@ -37,7 +37,7 @@ __all__ = [
     "N_DISTURBANCES",
     "N_GOALS_RANGE",
     "OBSTACLE_RADIUS_MAX",
-    "OBSTACLE_TARGET_YAWS",
+    "OBSTACLE_TARGET_ROLLS",
     "OBSTACLE_X_RANGE",
     "OBSTACLE_Y_RANGE",
     "Obstacle",
@@ -56,9 +56,11 @@ OBSTACLE_X_RANGE: tuple[float, float] = (-0.1, 0.35)
 OBSTACLE_Y_RANGE: tuple[float, float] = (-0.15, 0.3)
 #: Obstacle radius lies in (0, OBSTACLE_RADIUS_MAX] [m].
 OBSTACLE_RADIUS_MAX: float = 0.1
-#: Yaws [rad] about the bottle's vertical axis of the 3 grasp targets of the obstacle
-#: study: front (facing the robot), then +45 and -45 degrees, all on the robot's side.
-OBSTACLE_TARGET_YAWS: tuple[float, float, float] = (0.0, math.pi / 4, -math.pi / 4)
+#: Rolls [rad] about the approach axis (base X) of the 3 grasp poses of the obstacle study,
+#: in the reference's order: all three at one position (the grasp point facing the robot),
+#: turned +30, -30 and 0 degrees (icaros-usc/dsas ``get_morsel.get_prestab_pose_for_morsel``:
+#: the object's transform times a rotation about its y axis, no translation).
+OBSTACLE_TARGET_ROLLS: tuple[float, float, float] = (math.pi / 6, -math.pi / 6, 0.0)
 
 _KEYS = ("goals", "human_goal", "disturbances", "obstacle")
 _OBSTACLE_KEYS = ("x", "y", "radius")
@@ -305,17 +307,16 @@ def _quat_mul(q1: np.ndarray, q2: np.ndarray) -> np.ndarray:
     )
 
 
-def _goal(x: float, y: float, yaws: Sequence[float]) -> Goal:
+def _goal(x: float, y: float, rolls: Sequence[float]) -> Goal:
     position = frame.paper_to_base(x, y, 0.0)
     base_quat = np.asarray(frame.EE_QUAT_XYZW, dtype=np.float64)
+    target = position - frame.GRASP_OFFSET * np.array([1.0, 0.0, 0.0])  # gripper along +X
+    target[2] = frame.TARGET_Z
     targets, quats = [], []
-    for yaw in yaws:
-        approach = np.array([math.cos(yaw), math.sin(yaw), 0.0])  # gripper axis, towards the bottle
-        target = position - frame.GRASP_OFFSET * approach
-        target[2] = frame.TARGET_Z
-        targets.append(target)
-        q_yaw = np.array([0.0, 0.0, math.sin(yaw / 2.0), math.cos(yaw / 2.0)])
-        q = _quat_mul(q_yaw, base_quat)
+    for roll in rolls:
+        targets.append(target.copy())
+        q_roll = np.array([math.sin(roll / 2.0), 0.0, 0.0, math.cos(roll / 2.0)])
+        q = _quat_mul(q_roll, base_quat)
         quats.append(q / np.linalg.norm(q))
     return Goal(position=position, targets=np.array(targets), target_quats=np.array(quats))
 
@@ -330,10 +331,12 @@ def build_scene(scenario: Scenario, *, targets_per_goal: int | None = None) -> S
     * 1 target (main experiment, one grasp on the side facing the robot): at
       ``position - GRASP_OFFSET * X_hat``, orientation ``frame.EE_QUAT_XYZW`` (gripper
       along +X, towards the bottle);
-    * 3 targets (obstacle study): yaws ``(0, +45, -45)`` degrees about the bottle's
-      vertical axis (:data:`OBSTACLE_TARGET_YAWS`), target ``i`` at
-      ``position - GRASP_OFFSET * (cos yaw, sin yaw, 0)`` with orientation
-      ``q_z(yaw) * EE_QUAT_XYZW``, so the gripper still points at the bottle's axis.
+    * 3 targets (obstacle study, the paper's "three target grasp poses" as the authors'
+      code builds them): all at that same position, orientations
+      ``q_x(roll) * EE_QUAT_XYZW`` for the rolls ``(+30, -30, 0)`` degrees about the
+      approach axis (:data:`OBSTACLE_TARGET_ROLLS`). The arm holds its orientation, so
+      only the last is reached; the others enter the policies' costs (minimum over
+      targets) with their rotation term.
 
     The obstacle sphere's centre is ``paper_to_base(obstacle.x, obstacle.y, TARGET_Z)``:
     at the height of the start and the targets, so the end effector's plane of motion
@@ -349,8 +352,8 @@ def build_scene(scenario: Scenario, *, targets_per_goal: int | None = None) -> S
         targets_per_goal = 1 if scenario.obstacle is None else 3
     if isinstance(targets_per_goal, bool) or targets_per_goal not in (1, 3):
         raise ValueError(f"targets_per_goal: expected None, 1 or 3, got {targets_per_goal!r}")
-    yaws = OBSTACLE_TARGET_YAWS[:targets_per_goal]
-    goals = tuple(_goal(x, y, yaws) for x, y in scenario.goals)
+    rolls = (0.0,) if targets_per_goal == 1 else OBSTACLE_TARGET_ROLLS
+    goals = tuple(_goal(x, y, rolls) for x, y in scenario.goals)
     if scenario.obstacle is None:
         return Scene(goals=goals, obstacle_center=None, obstacle_radius=0.0)
     ob = scenario.obstacle

@@ -12,7 +12,7 @@ import pytest
 
 from sa_qd_assist.core import frame
 from sa_qd_assist.core.scenario import (
-    OBSTACLE_TARGET_YAWS,
+    OBSTACLE_TARGET_ROLLS,
     Obstacle,
     Scenario,
     ScenarioError,
@@ -335,19 +335,21 @@ def test_build_scene_obstacle_three_targets():
     assert scene.obstacle_radius == 0.04
     goal = scene.goals[0]
     assert goal.n_targets == 3
-    axis = goal.position[:2]
-    for k, (target, quat) in enumerate(zip(goal.targets, goal.target_quats, strict=True)):
-        assert target[2] == pytest.approx(frame.TARGET_Z)
-        to_axis = np.append(axis - target[:2], 0.0)
-        assert np.linalg.norm(to_axis) == pytest.approx(frame.GRASP_OFFSET)
-        assert target[0] < goal.position[0]  # on the robot's side
-        yaw = math.atan2(to_axis[1], to_axis[0])
-        assert yaw == pytest.approx(OBSTACLE_TARGET_YAWS[k])
-        # the gripper axis (local z, along +X for EE_QUAT_XYZW) points at the bottle's axis
-        np.testing.assert_allclose(
-            _rotate(quat, np.array([0.0, 0.0, 1.0])), to_axis / np.linalg.norm(to_axis), atol=1e-12
-        )
-    assert OBSTACLE_TARGET_YAWS == pytest.approx((0.0, math.pi / 4, -math.pi / 4))
+    # the reference's three grasp poses: one position (the grasp point facing the robot),
+    # orientations turned +30, -30, 0 degrees about the approach axis
+    front = goal.position - np.array([frame.GRASP_OFFSET, 0.0, 0.0])
+    front[2] = frame.TARGET_Z
+    np.testing.assert_array_equal(goal.targets, np.stack([front] * 3))
+    x_axis = np.array([0.0, 0.0, 1.0])  # the gripper's approach axis (local z), along +X
+    base = goal.target_quats[2]
+    np.testing.assert_allclose(base, frame.EE_QUAT_XYZW, atol=1e-15)
+    for k, quat in enumerate(goal.target_quats):
+        # the gripper still points at the bottle (+X); the fingers are turned by the roll
+        np.testing.assert_allclose(_rotate(quat, x_axis), [1.0, 0.0, 0.0], atol=1e-12)
+        finger_0, finger_k = _rotate(base, np.array([0.0, 1.0, 0.0])), _rotate(quat, np.array([0.0, 1.0, 0.0]))
+        angle = math.atan2(np.dot(np.cross(finger_0, finger_k), [1.0, 0.0, 0.0]), np.dot(finger_0, finger_k))
+        assert angle == pytest.approx(OBSTACLE_TARGET_ROLLS[k])
+    assert OBSTACLE_TARGET_ROLLS == pytest.approx((math.pi / 6, -math.pi / 6, 0.0))
 
 
 def test_build_scene_explicit_targets_per_goal():

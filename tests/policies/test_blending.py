@@ -151,7 +151,7 @@ def test_blending_reaches_well_separated_goal(name):
 
 
 def test_direct_blending_collides_where_obstacle_aware_blending_does_not():
-    """Goal straight behind the sphere, optimal human (examples/scenarios/obstacle.json): the
+    """Goal straight behind the sphere (the study's geometry), optimal human (examples/scenarios/obstacle.json): the
     robot share of blend-timid-direct points through the sphere and the user's 0.4 share cannot
     steer round it; obstacle-aware blend-timid and HO keep the grasp point outside."""
     from pathlib import Path

@@ -10,13 +10,13 @@ from sa_qd_assist.policies import obstacle_detour
 from sa_qd_master.search import spaces
 from sa_qd_worker.sim.episode import run_episode
 
-#: Two of 100 random obstacle layouts (numpy default_rng(0), the study's geometry) where timid
+#: Two of 100 random obstacle layouts (nos. 23 and 40 of scripts/obstacle_outcomes.py) (numpy default_rng(0), the study's geometry) where timid
 #: blending drives the end effector into the sphere and hindsight optimization reaches the goal.
 BLENDING_COLLIDES = [
-    {"goals": [[0.1823741402459996, 0.15]], "human_goal": 0,
-     "disturbances": [0.04350724237877683, 0.031585355412153224, -0.04972614998298519,
-                      0.03574042765875694, -0.046641442469453565],
-     "obstacle": {"x": 0.13590624786635572, "y": -0.03, "radius": 0.07}},
+    {"goals": [[0.10744351529464416, 0.15]], "human_goal": 0,
+     "disturbances": [0.04764623219360446, 0.02756911881018284, -0.0191142637280739,
+                      -0.023016321449919986, 0.03631202041893178],
+     "obstacle": {"x": 0.12221238670836607, "y": -0.03, "radius": 0.07}},
     {"goals": [[0.12591924480014474, 0.15]], "human_goal": 0,
      "disturbances": [0.041383766767316296, -0.002385292803124696, 0.03637862410970849,
                       0.02015685660618728, -0.020607574402544238],
@@ -50,16 +50,32 @@ def test_in_line_the_user_and_the_robot_break_ties_to_opposite_sides():
 
 
 def test_goal_straight_behind_the_sphere_optimal_user():
-    """The paper's in-line case. Measured here (not the paper's picture, see docs/results.md):
-    nothing obstacle-aware collides; hindsight optimization times out between two grasps of
-    the goal (the user heads for the -Y grasp, the robot's detour for the +Y one; the paper's
-    HO time-outs "when the goal object was exactly behind the obstacle"), the authors' timid
-    blending reaches (it keeps the user's whole x-y input, which wins the side), and only
-    blending whose robot command ignores the sphere collides."""
+    """The paper's in-line case. Hindsight optimization reaches the goal, as in the paper
+    (the robot alone moves the arm near the sphere and goes round on its +Y side). Not the
+    paper's picture (see docs/results.md): the authors' timid blending reaches too (it keeps
+    the user's whole x-y input, which wins the side), and only blending whose robot command
+    ignores the sphere collides."""
     sc = _behind()
     outcomes = {p: run_episode(sc, p) for p in ("ho", "blend-timid", "blend-timid-direct", "ho-wrap")}
     assert not any(r.collided for p, r in outcomes.items() if p != "blend-timid-direct")
-    assert outcomes["ho"].outcome == "timeout-deadlock"
+    assert outcomes["ho"].reached
     assert outcomes["blend-timid"].reached
     assert outcomes["ho-wrap"].reached
     assert outcomes["blend-timid-direct"].outcome == "collision"
+
+
+@pytest.mark.parametrize("radius, blend_collides", [(0.03, True), (0.05, True), (0.06, True), (0.063, False), (0.07, False)])
+def test_in_line_blending_collides_below_a_sphere_size(radius, blend_collides):
+    """The paper's in-line picture (optimal user, goal straight behind the sphere: timid
+    blending collides, HO reaches) appears in this planar study for spheres up to radius
+    0.06 at the study's depth (examples/scenarios/obstacle-in-line-collision.json: 0.05),
+    not for the reference's 0.07 (whose path descends 14 cm and passes ~3 cm above the
+    centre, which a planar study cannot represent; docs/results.md). HO reaches at every size."""
+    x = frame.MID_X
+    sc = Scenario(goals=((x, spaces.OBSTACLE_GOAL_Y),), human_goal=0, disturbances=(0.0,) * 5,
+                  obstacle=Obstacle(x=x, y=spaces.OBSTACLE_Y, radius=radius))
+    ho = run_episode(sc, "ho")
+    blend = run_episode(sc, "blend-timid")
+    assert ho.reached and not ho.collided
+    assert blend.collided == blend_collides
+    assert blend.reached == (not blend_collides)

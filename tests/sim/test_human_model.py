@@ -98,15 +98,14 @@ def test_obstacle_waypoints_equidistant_by_arc_length_and_outside():
 
 
 def test_three_targets_pick_shortest_path():
-    # without obstacle, a goal far to the side: a +/-45 degree target may be nearer
+    # the reference's three grasp poses share one position: the user heads for it
     sc = Scenario(goals=((0.25, 0.0),), human_goal=0, disturbances=(0.0,) * 5)
     scene = build_scene(sc, targets_per_goal=3)
     human = SimulatedHuman(sc, scene)
     start = frame.start_position()
-    lengths = np.linalg.norm(scene.goals[0].targets - start, axis=1)
-    np.testing.assert_array_equal(human.goal_target, scene.goals[0].targets[np.argmin(lengths)])
+    np.testing.assert_array_equal(human.goal_target, scene.goals[0].targets[0])
     np.testing.assert_array_equal(human.waypoints[-1], human.goal_target)
-    # with an obstacle the obstacle-aware length decides
+    # with an obstacle the obstacle-aware length decides (ties: the first target)
     sc = Scenario(
         goals=((0.125, 0.2),),
         human_goal=0,
@@ -310,7 +309,7 @@ def test_point_mass_driven_by_human_reaches_goal(goals, human_goal, disturbances
 
 @pytest.mark.parametrize(
     "obstacle",
-    [Obstacle(0.125, 0.0, 0.06), Obstacle(0.1, 0.08, 0.1), Obstacle(0.2, -0.05, 0.04)],
+    [Obstacle(0.125, 0.0, 0.06), Obstacle(0.1, 0.04, 0.08), Obstacle(0.2, -0.05, 0.04)],
     ids=["on-line", "large-near-goal", "small-near-start"],
 )
 def test_point_mass_optimal_human_avoids_obstacle(obstacle):
