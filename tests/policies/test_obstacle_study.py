@@ -64,13 +64,18 @@ def test_goal_straight_behind_the_sphere_optimal_user():
     assert outcomes["blend-timid-direct"].outcome == "collision"
 
 
-@pytest.mark.parametrize("radius, blend_collides", [(0.03, True), (0.05, True), (0.06, True), (0.063, False), (0.07, False)])
+@pytest.mark.parametrize("radius, blend_collides", [(0.03, True), (0.055, True), (0.063, False), (0.07, False)])
 def test_in_line_blending_collides_below_a_sphere_size(radius, blend_collides):
     """The paper's in-line picture (optimal user, goal straight behind the sphere: timid
-    blending collides, HO reaches) appears in this planar study for spheres up to radius
-    0.06 at the study's depth (examples/scenarios/obstacle-in-line-collision.json: 0.05),
-    not for the reference's 0.07 (whose path descends 14 cm and passes ~3 cm above the
-    centre, which a planar study cannot represent; docs/results.md). HO reaches at every size."""
+    blending collides, HO reaches) appears in this planar study for smaller spheres at the
+    study's depth (examples/scenarios/obstacle-in-line-collision.json: 0.055): the user's
+    first waypoint needs no repair, so the user heads straight on while the robot's detour
+    takes its +Y tie, and only later the user turns to -Y: opposite sides. From radius
+    ~0.063 (the study's 0.07 included) the first waypoint is already moved to -Y, the end
+    effector leaves the line on the first tick and the robot's detour follows it there.
+    (Radii 0.05 and 0.06 are left out: there a repaired waypoint's segment starts on the
+    padded sphere and the reference's 100-step repair puts it 1 m to the side.) HO reaches
+    at every size."""
     x = frame.MID_X
     sc = Scenario(goals=((x, spaces.OBSTACLE_GOAL_Y),), human_goal=0, disturbances=(0.0,) * 5,
                   obstacle=Obstacle(x=x, y=spaces.OBSTACLE_Y, radius=radius))
