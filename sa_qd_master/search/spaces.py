@@ -14,7 +14,7 @@ Spaces (paper, Sec. "Behavioral Characteristics" and the obstacle experiment):
   x 101 bins; 2 or 3 goals.
 - ``distance-variation``: goal_distance [0, 0.32] m x 25 bins, human_variation
   [0, 0.112] m x 100 bins; 2 or 3 goals.
-- ``obstacle``: objects_x_distance [0, 0.25] m x 25 bins, human_variation [0, 0.112] m
+- ``obstacle``: objects_x_distance [0, 0.2] m x 10 bins, human_variation [0, 0.112] m
   x 100 bins, collision [0, 1] x 2 bins; 1 goal and a sphere obstacle.
 
 Goal encoding (``distance-*``): ``params = (g1x, g1y, ..., gnx, gny, d1, ..., d5)`` in the
