@@ -99,7 +99,7 @@ def test_differences_ignore_sections_the_run_never_reads():
     """A Table 1 run made before the obstacle defaults changed still resumes; a change
     the run reads (its own algorithm's section, the obstacle geometry of an obstacle
     run, the budget) still conflicts."""
-    from sa_qd_master.runs.config import ObstacleSettings, MapElitesSettings, CMAESSettings
+    from sa_qd_master.runs.config import CMAESSettings, MapElitesSettings, ObstacleSettings
 
     old_obstacle = ObstacleSettings(goal_y=0.15, obstacle_y=0.05, radius=0.03)
     stored = RunConfig(space="distance-variation", obstacle=old_obstacle)
