@@ -3,7 +3,8 @@
 The simulated human is replaced by a joystick: a joy teleop node maps ``sensor_msgs/Joy``
 from ``--joy-topic`` (default ``/joy``) to the human Twist, or any node publishes that Twist
 on ``--twist-topic`` (``--twist-stamped`` for a ``TwistStamped``, e.g. Jazzy's
-``teleop_twist_keyboard`` with ``-p stamped:=true``). Either way the user's input goes
+``teleop_twist_keyboard`` with ``-p stamped:=true``); that input is recorded in the bag
+on its own topic. Either way the user's input goes
 through the user input node (:mod:`sa_qd_worker.ros.user_input_node`), which clips the
 translation to ``--max-speed`` (default 0.05 m/s, the simulated user's top speed: a
 keyboard teleop's 0.5 m/s would drive the arm past the objects). The arm node runs at
@@ -117,18 +118,28 @@ def run(args: argparse.Namespace) -> int:
                             custom_data={"sa_qd.policy": args.policy, "sa_qd.mode": "live"})
         recorder = bag.recorder
 
-    if recorder is not None and joy is not None:
-        # The joystick input is part of the episode too: record it as it arrives.
+    if recorder is not None:
+        # The user's raw input is part of the episode too: record it as it arrives (the
+        # joystick's Joy, or the teleop's Twist / TwistStamped, subscribed best effort like
+        # the user input node, so a best-effort publisher is recorded as well).
+        from geometry_msgs.msg import Twist, TwistStamped
+        from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
         from sensor_msgs.msg import Joy
 
-        joy_topic = joy.resolve_topic_name(TOPICS["joy"])
-        recorder.add_topic(joy_topic, msgtype_name(Joy))
+        if joy is not None:
+            in_type, in_topic, in_qos = Joy, joy.resolve_topic_name(TOPICS["joy"]), QoSProfile(depth=100)
+        else:
+            in_type = TwistStamped if args.twist_stamped else Twist
+            in_topic = arm.resolve_topic_name(args.twist_topic)
+            in_qos = QoSProfile(depth=100, history=HistoryPolicy.KEEP_LAST,
+                                reliability=ReliabilityPolicy.BEST_EFFORT)
+        recorder.add_topic(in_topic, msgtype_name(in_type))
 
         def tap(data: bytes) -> None:
             if arm.busy and not recorder.closed:
-                recorder.write(joy_topic, arm.now_ns, data)
+                recorder.write(in_topic, arm.now_ns, data)
 
-        arm.create_subscription(Joy, joy_topic, tap, 100, raw=True)
+        arm.create_subscription(in_type, in_topic, tap, in_qos, raw=True)
 
     outcome: dict[str, Any] = {}
     t0 = time.perf_counter()

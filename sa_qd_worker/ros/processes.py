@@ -124,16 +124,19 @@ class RosProcessGroup:
         stdout: int | None = subprocess.PIPE,
         stderr: int | None = subprocess.STDOUT,
         cwd: str | os.PathLike[str] | None = None,
+        stdin: int | None = None,
     ) -> subprocess.Popen[bytes]:
         """Start ``argv`` (a Python module is ``[sys.executable, '-m', mod, ...]``) in its own
-        process group and return its Popen. ``name`` only labels its log directory."""
+        process group and return its Popen. ``name`` only labels its log directory; ``stdin``
+        (default: inherited) is e.g. a pseudo-terminal's slave fd for a node that reads keys."""
         proc_env = dict(self.env)
         label = name or Path(str(argv[0])).name
         proc_env["ROS_LOG_DIR"] = str(self.log_dir / f"{label}-{len(self.processes)}")
         if env:
             proc_env.update(env)
         proc = subprocess.Popen(
-            list(argv), env=proc_env, stdout=stdout, stderr=stderr, cwd=cwd, start_new_session=True
+            list(argv), env=proc_env, stdin=stdin, stdout=stdout, stderr=stderr, cwd=cwd,
+            start_new_session=True,
         )
         self.processes.append(proc)
         return proc

@@ -42,7 +42,7 @@ def test_live_with_joystick_reaches_goal(ros_group, start_node, tmp_path):
 
 def test_live_with_twist_topic(ros_group, start_node, tmp_path):
     """--twist-topic: any Twist source replaces the joystick (here the joy driver through a
-    standalone joy teleop node remapped onto /teleop/cmd_vel)."""
+    standalone joy teleop node remapped onto /teleop/cmd_vel); the bag records that input."""
     scenario = tmp_path / "scenario.json"
     scenario.write_text(json.dumps(SCENARIOS["two_goals"]))
     ros_group.apply_to_current_process()
@@ -52,7 +52,12 @@ def test_live_with_twist_topic(ros_group, start_node, tmp_path):
                      "-r", "human/cmd_vel:=/teleop/cmd_vel", name="teleop", cwd=str(ROOT))
     log = tmp_path / "live.log"
     live = ros_group.python("-m", "sa_qd_master.cli.main", "live", str(scenario), "--twist-topic", "/teleop/cmd_vel",
-                            "--no-bag", name="live", stdout=log.open("wb"), cwd=str(ROOT))
+                            "--bag-dir", str(tmp_path / "bags"), name="live", stdout=log.open("wb"), cwd=str(ROOT))
     assert live.wait(timeout=60) == 0, log.read_text()
     result = json.loads(log.read_text().strip().splitlines()[-1])
     assert result["reached"] is True
+    from sa_qd_worker.ros.bag import read_messages
+
+    counts = Counter(t for t, _, _, _ in read_messages(Path(result["bag_path"]), deserialize=False))
+    assert counts["/teleop/cmd_vel"] > 10  # the teleop's own Twist is recorded
+    assert counts["/sa_qd/live/human/cmd_vel"] > 10  # and the clipped one
