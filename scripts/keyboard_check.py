@@ -17,7 +17,8 @@ licence; it has no wheel on the package indexes). The check:
    effector (``ee_pose``) to the nearest target pose of the scenario's ``human_goal``
    (``scene``), typed only when it changes, each one while the node waits in raw mode, and
    confirmed by its message on the topic and its clipped value on ``human/cmd_vel`` (typed
-   again, up to 3 times, if not); ``k`` (stop) within 2 mm;
+   again, up to 3 times, if not); ``k`` (stop) first (so that no driving key is lost while
+   the node's publisher is still matching) and within 2 mm;
 4. waits for the episode to end, types Ctrl-C (the node's quit key) and ends every process;
 5. opens the episode's bag with rosbags and checks: the input topic is recorded with the
    node's type; every recorded input equals ``binding * 0.5`` (the node's default speed) of
@@ -327,7 +328,12 @@ def run_check(teleop: Path, *, stamped: bool = False, frame_id: str = "base_link
                     return True  # the episode ended meanwhile
             return False
 
-        current = None
+        # first a stop key, typed until it came through: then the node's publisher has matched
+        # sa-qd's subscriptions, and no driving key is lost to discovery
+        if not press(STOP_KEY):
+            raise CheckError(f"key {STOP_KEY!r} typed 3 times: no message on {topic} passed on to "
+                             f"{NAMESPACE}/human/cmd_vel")
+        current = STOP_KEY
         deadline = time.monotonic() + timeout_s
         while live.poll() is None:
             if time.monotonic() > deadline:
