@@ -6,6 +6,8 @@ Each ``section_*`` appends the body of one section (after its heading) to ``ctx.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from sa_qd_master.report.context import ReportContext
@@ -189,14 +191,31 @@ def section_distortion(ctx: ReportContext) -> None:
 
 def section_provenance(ctx: ReportContext) -> None:
     d = ctx.doc
-    d("Every run directory found (`finished` ones are used; others are left out).", "")
+    d("Every run directory found (`finished` ones are used; others are left out). Wall time: "
+      "the search's elapsed time at its last evaluation (`progress.csv`, summed over the sessions "
+      "of a resumed run), with the evaluations per second it implies.", "")
     rows = []
+    walls: list[tuple[float, int]] = []
     for r in ctx.all_runs:
         c = r.config
+        prog = r.progress()
+        wall = float(prog["elapsed_s"].iloc[-1]) if "elapsed_s" in prog and len(prog) else float("nan")
+        n = int(prog["evaluations"].iloc[-1]) if len(prog) else 0
+        if r.finished and math.isfinite(wall) and wall > 0:
+            walls.append((wall, n))
         rows.append([f"`{shown(r.path)}`", c.space, str(c.goals), c.algorithm, c.policy, str(c.seed),
                      f"{r.status.recorded}/{c.evaluations}",
+                     f"{wall:.0f} s" if math.isfinite(wall) else "-",
+                     f"{n / wall:.1f}" if math.isfinite(wall) and wall > 0 else "-",
                      "finished" if r.finished else f"{r.status.state} {r.status.detail}".strip()])
-    d.table(["run directory", "space", "goals", "algorithm", "policy", "seed", "evaluations", "state"], rows)
+    d.table(["run directory", "space", "goals", "algorithm", "policy", "seed", "evaluations", "wall time",
+             "evaluations/s", "state"], rows)
+    if walls:
+        total_s = sum(w for w, _ in walls)
+        total_n = sum(n for _, n in walls)
+        d(f"Finished runs: {len(walls)}, {total_n:,} evaluations in {total_s / 3600:.2f} h of summed wall "
+          f"time ({total_n / total_s:.1f} evaluations/s per run on average).", "")
+        ctx.data["wall_time"] = {"runs": len(walls), "evaluations": total_n, "seconds": total_s}
     for n in ctx.notes:
         d(f"- {n}")
     if ctx.notes:

@@ -57,3 +57,21 @@ def test_damaged_summary_is_refused_with_its_name(run_and_summary, tmp_path):
     (bad / SUMMARY_FILE).write_text('{"format": "other"}')
     with pytest.raises(ValueError, match="summary"):
         read_summary(bad)
+
+
+def test_report_gives_each_summary_its_wall_time_and_rate(run_and_summary, tmp_path):
+    """The provenance table reads the wall time from the summary's progress.csv."""
+    import csv
+    import re
+
+    from sa_qd_master.report.builder import build_report
+
+    _, out = run_and_summary
+    with (out / "progress.csv").open() as f:
+        last = list(csv.DictReader(f))[-1]
+    wall = float(last["elapsed_s"])
+    text = build_report([out], tmp_path / "rep", replays=False).read_text()
+    row = next(line for line in text.splitlines() if "trial-0" in line and "finished" in line and "| 40/40 |" in line)
+    m = re.search(r"\| (\d+) s \| ([\d.]+) \| finished", row)
+    assert m and int(m.group(1)) == round(wall) and float(m.group(2)) == pytest.approx(40 / wall, rel=0.05, abs=0.06)
+    assert "Finished runs: 1, 40 evaluations" in text
