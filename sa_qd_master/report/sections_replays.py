@@ -170,11 +170,13 @@ def section_replays(ctx: ReportContext) -> None:
         "paper's Fig. 'elites' (right).",
         [r for r in ho if r.config.goals and r.config.goals >= 2], column_key, column_accept)
 
-    blend = [r for r in ctx.obstacle_runs if r.config.policy in BLEND_POLICIES]
+    # the paper's timid blending first; the other blending reading only without such a run
+    blend = ([r for r in ctx.obstacle_runs if r.config.policy == BLEND_POLICIES[0]]
+             or [r for r in ctx.obstacle_runs if r.config.policy in BLEND_POLICIES])
     _replay_block(
         ctx, "c-blend-collision", "(c) A blending collision",
-        "among the colliding elites (collision = 1) of the finished `blend-timid` and "
-        "`blend-timid-direct` obstacle runs (MAP-Elites first), in increasing order of human_variation "
+        "among the colliding elites (collision = 1) of the finished `blend-timid` obstacle runs "
+        "(`blend-timid-direct` runs when there is none; MAP-Elites first), in increasing order of human_variation "
         "(the most nearly optimal human first), the first whose re-run collides. The paper's Fig. "
         "'obstacle examples'; hindsight optimisation on the same scenario follows.",
         blend, collision_key, collision_accept,
