@@ -2,7 +2,7 @@
 # Idempotent set-up of the sa-qd environment from a machine with only Python 3.11 on it.
 #   1. create the virtual environment (.venv, or $SA_QD_VENV)
 #   2. install the pinned packages (requirements.lock) and sa-qd itself (editable)
-#   3. build the sa_qd_msgs rosidl interfaces from the wheels into the environment
+#   3. build the sa_qd_msgs (and tf2_msgs) rosidl interfaces from the wheels into the environment
 #   4. check: import rclpy and the interfaces, one service call between two processes
 # Each step is skipped when its inputs have not changed (stamp files in the venv).
 # Usage: scripts/setup.sh [--force] [--relock]
@@ -74,28 +74,37 @@ else
 fi
 
 STEP="interfaces"
-MSG_HASH="$(cd "$ROOT/sa_qd_msgs" && find . -type f | sort | xargs cat | sha256sum | cut -d' ' -f1)-$PKG_HASH"
-if up_to_date interfaces "$MSG_HASH" && (cd / && "$PY" -c 'from sa_qd_msgs.srv import EvaluateScenario' 2>/dev/null); then
-  say "sa_qd_msgs up to date"
-else
-  say "building sa_qd_msgs (rosidl) into $VENV"
-  BUILD="$ROOT/build/sa_qd_msgs"
-  rm -rf "$BUILD"
-  export AMENT_PREFIX_PATH="$VENV" CMAKE_PREFIX_PATH="$VENV"
-  LOG="$ROOT/build/sa_qd_msgs.log"
+# build_interfaces STAMP NAME SRC IMPORT: build the rosidl package NAME in SRC into the venv
+# unless its sources and the packages are unchanged (stamp STAMP) and IMPORT works.
+build_interfaces() {
+  local stamp_name="$1" name="$2" src="$3" probe="$4"
+  local hash
+  hash="$(cd "$src" && find . -type f | sort | xargs cat | sha256sum | cut -d' ' -f1)-$PKG_HASH"
+  if up_to_date "$stamp_name" "$hash" && (cd / && "$PY" -c "$probe" 2>/dev/null); then
+    say "$name up to date"
+    return
+  fi
+  say "building $name (rosidl) into $VENV"
+  local build="$ROOT/build/$name" log="$ROOT/build/$name.log"
+  rm -rf "$build"
   mkdir -p "$ROOT/build"
-  { cmake -S "$ROOT/sa_qd_msgs" -B "$BUILD" -DCMAKE_INSTALL_PREFIX="$VENV" \
+  { AMENT_PREFIX_PATH="$VENV" CMAKE_PREFIX_PATH="$VENV" cmake -S "$src" -B "$build" -DCMAKE_INSTALL_PREFIX="$VENV" \
       -DPython3_EXECUTABLE="$PY" -DBUILD_TESTING=OFF -DCMAKE_BUILD_TYPE=Release \
-    && cmake --build "$BUILD" -j "$(nproc)" \
-    && cmake --install "$BUILD"; } > "$LOG" 2>&1 \
-    || { tail -30 "$LOG" >&2; fail "cmake build of sa_qd_msgs (full log: $LOG)"; }
-  stamp interfaces "$MSG_HASH"
-fi
+    && cmake --build "$build" -j "$(nproc)" \
+    && cmake --install "$build"; } > "$log" 2>&1 \
+    || { tail -30 "$log" >&2; fail "cmake build of $name (full log: $log)"; }
+  stamp "$stamp_name" "$hash"
+}
+build_interfaces interfaces sa_qd_msgs "$ROOT/sa_qd_msgs" 'from sa_qd_msgs.srv import EvaluateScenario'
+# tf2_msgs has no pip wheel: its standard messages, built under their real name (same type hashes)
+build_interfaces tf2_msgs tf2_msgs "$ROOT/interfaces/tf2_msgs" 'from tf2_msgs.msg import TFMessage'
 
 STEP="check"
 (cd / && "$PY" -c 'import rclpy, sa_qd_master, sa_qd_worker, sa_qd_assist
 from sa_qd_msgs.srv import EvaluateScenario
-from sa_qd_msgs.msg import Scenario, Scene, Belief, EvaluationResult') \
+from sa_qd_msgs.msg import Scenario, Scene, Belief, EvaluationResult
+from tf2_msgs.msg import TFMessage
+from visualization_msgs.msg import MarkerArray') \
   || fail "importing rclpy / sa_qd_msgs / the sa-qd packages"
 "$PY" "$ROOT/scripts/ros_selfcheck.py" || fail "a service call between two processes"
 STEP=""

@@ -10,7 +10,8 @@ ROOT = Path(__file__).resolve().parents[2]
 
 def _snapshot(venv: Path) -> dict[str, float]:
     stamps = venv / ".sa-qd-stamps"
-    files = [*stamps.iterdir(), venv / "lib/python3.11/site-packages/sa_qd_msgs/__init__.py"]
+    files = [*stamps.iterdir(), venv / "lib/python3.11/site-packages/sa_qd_msgs/__init__.py",
+             venv / "lib/python3.11/site-packages/tf2_msgs/__init__.py"]
     return {str(p): p.stat().st_mtime_ns for p in files}
 
 
@@ -25,6 +26,7 @@ def test_setup_twice_is_a_no_op():
     assert second.returncode == 0, second.stdout + second.stderr
     assert "packages up to date" in second.stdout
     assert "sa_qd_msgs up to date" in second.stdout
+    assert "tf2_msgs up to date" in second.stdout
     assert "service call between two processes: ok" in second.stdout
     assert _snapshot(venv) == before
 
