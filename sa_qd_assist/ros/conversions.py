@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 from builtin_interfaces.msg import Time
-from geometry_msgs.msg import Point, Pose, PoseStamped, Quaternion, Twist
+from geometry_msgs.msg import Point, Pose, PoseArray, PoseStamped, Quaternion, Twist, TwistStamped
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
@@ -108,6 +108,40 @@ def twist_from_msg(m: Twist) -> np.ndarray:
     """``geometry_msgs/Twist`` -> (6,) float64 ``[vx, vy, vz, wx, wy, wz]``."""
     return np.array([m.linear.x, m.linear.y, m.linear.z, m.angular.x, m.angular.y, m.angular.z],
                     dtype=np.float64)
+
+
+def twist_stamped_msg(twist: np.ndarray, ns: int, frame_id: str = BASE_FRAME) -> TwistStamped:
+    """(6,) twist [m/s, rad/s], stamp ``ns`` -> ``geometry_msgs/TwistStamped``.
+
+    Raises:
+        ValueError: not a finite (6,) array.
+    """
+    m = TwistStamped()
+    m.header.stamp = ns_to_time(ns)
+    m.header.frame_id = frame_id
+    m.twist = twist_msg(twist)
+    return m
+
+
+def standard_period_ns(rate_hz: float) -> int:
+    """The standard contract's clock step [ns] at ``rate_hz`` [Hz]: ``int(1 / rate_hz * 1e9)``,
+    the period rclpy gives a timer created with ``1.0 / rate_hz`` s (so such a timer on sim
+    time fires once per step)."""
+    return int(float(1.0 / rate_hz) * 1e9)
+
+
+def goals_pose_array(scene: Scene, ns: int, frame_id: str = BASE_FRAME) -> PoseArray:
+    """``geometry_msgs/PoseArray`` of every goal's grasp targets, goal by goal in scenario
+    order (one target per goal for the JACO2 scenes: pose i is goal i), stamp ``ns``."""
+    m = PoseArray()
+    m.header.stamp = ns_to_time(ns)
+    m.header.frame_id = frame_id
+    for goal in scene.goals:
+        for target, quat in zip(goal.targets, goal.target_quats, strict=True):
+            m.poses.append(Pose(
+                position=Point(x=float(target[0]), y=float(target[1]), z=float(target[2])),
+                orientation=Quaternion(x=float(quat[0]), y=float(quat[1]), z=float(quat[2]), w=float(quat[3]))))
+    return m
 
 
 def pose_msg(pos: np.ndarray, quat: np.ndarray, ns: int, frame_id: str = BASE_FRAME) -> PoseStamped:

@@ -49,6 +49,10 @@ TOPICS: dict[str, str] = {
     "joy": "joy",                      # sensor_msgs/Joy (joystick driver -> joy teleop)
     "result": "result",                # sa_qd_msgs/EvaluationResult (worker)
     "scenario": "scenario",            # sa_qd_msgs/Scenario (bag only)
+    # the standard contract (docs/topics.md, "Plugging in your own node")
+    "goals": "goals",                  # geometry_msgs/PoseArray, latched (arm)
+    "objects": "objects",              # visualization_msgs/MarkerArray, latched (arm)
+    "user_sim": "sim_user/cmd_vel",    # geometry_msgs/Twist (simulated human -> arm, relayed on user_cmd)
 }
 
 #: Namespace prefix of worker ``<id>``: its service is ``<prefix>/<id>/evaluate``.

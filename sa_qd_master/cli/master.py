@@ -20,7 +20,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--goals", type=int, help="number of goals (2 or 3; 1 for obstacle)")
     p.add_argument("--evaluations", type=int, help="evaluation budget")
     p.add_argument("--seed", type=int, help="run seed")
-    p.add_argument("--policy", help="ho | ho-nolinear | blend-timid | blend-aggressive")
+    p.add_argument("--policy", help="ho | ho-nolinear | blend-timid | blend-aggressive | ... | external (the "
+                                    "workers' own node: workers with --assist external, --transport ros)")
     p.add_argument("--rate", dest="rate_hz", type=float, help="control rate [Hz] (default: the worker's)")
     p.add_argument("--sim", help="kinematic | dynamic")
     p.add_argument("--set", action="append", metavar="KEY=VALUE", default=None,
@@ -59,6 +60,9 @@ def run(args: argparse.Namespace) -> int:
                 raise ConfigError(f"--out {run_dir}: already holds a run (use --resume {run_dir} to continue)")
         if args.procs is not None and args.procs < 0:
             raise ConfigError(f"--procs: expected >= 0, got {args.procs}")
+        if cfg.policy == "external" and args.transport == "local":
+            raise ConfigError("policy external: the workers' own assistance node needs --transport ros "
+                              "(workers started with --assist external)")
     except (ConfigError, ValueError, OSError) as exc:
         print(f"sa-qd master: {exc}", file=sys.stderr)
         return 2

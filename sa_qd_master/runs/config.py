@@ -64,7 +64,9 @@ __all__ = [
 ]
 
 ALGORITHMS = registry.ALGORITHM_NAMES
-POLICIES = POLICY_NAMES
+#: The built-in policies, and ``external``: whatever node the workers drive (workers started
+#: with ``--assist external``; ROS transport only).
+POLICIES = (*POLICY_NAMES, "external")
 SIMS = ("kinematic", "dynamic")
 RANKERS = ("imp", "2imp", "obj", "2obj", "rd", "2rd")
 RESTARTS = ("bipop", "ipop")

@@ -4,8 +4,11 @@ The worker process hosts the service and the arm node; the human node and the as
 node run in the same executor (``--nodes inprocess``, the default: measured faster, see
 docs/topics.md) or as child processes (``--nodes processes``) that it starts and ends.
 ``--assist external`` starts no assistance node: whichever node serves the contract in
-the worker's namespace is driven. Everything after ``--ros-args`` goes to every node (and
-child), e.g. ``--ros-args -r cmd_vel:=/my_assist/cmd_vel``.
+the worker's namespace is driven; with ``--contract standard`` that node needs standard
+messages only (docs/topics.md, "Plugging in your own node"), stepped on sim time
+(``--stepping sim-time``) or at wall-clock pace (``--stepping wall-clock``, not
+bit-identical). Everything after ``--ros-args`` goes to every node (and child),
+e.g. ``--ros-args -r cmd_vel:=/my_assist/cmd_vel``.
 
 On start it prints one JSON line ``{"event": "ready", "worker_id", "service", "namespace"}``.
 """
@@ -24,7 +27,7 @@ from typing import Any
 
 from sa_qd_worker.cli.flag_types import seconds
 from sa_qd_worker.ros.bag import default_bag_dir
-from sa_qd_worker.ros.request_options import ASSIST_CHOICES
+from sa_qd_worker.ros.request_options import ASSIST_CHOICES, CONTRACTS, STEPPING
 
 NODE_LAYOUTS = ("inprocess", "processes")
 DEFAULT_NODES = "inprocess"
@@ -86,6 +89,16 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         f"(default {DEFAULT_ID_CHECK_S:g}; 0: only the check before serving)")
     p.add_argument("--assist", choices=ASSIST_CHOICES, default="ho",
                    help="assistance node to start with this default policy, or external (start none)")
+    p.add_argument("--contract", choices=CONTRACTS, default="sa_qd",
+                   help="how the arm talks to the assistance node: sa_qd (Scene, Belief per tick) or standard "
+                        "(standard messages only, for an unmodified node; needs --assist external)")
+    p.add_argument("--stepping", choices=STEPPING, default="sim-time",
+                   help="standard contract: sim-time (lockstep on /clock, bit-identical; the node runs with "
+                        "use_sim_time:=true) or wall-clock (advance every dt of wall time; not bit-identical)")
+    p.add_argument("--user-stamped", action="store_true",
+                   help="standard contract: relay the user's command as TwistStamped (default Twist)")
+    p.add_argument("--robot-stamped", action="store_true",
+                   help="standard contract: take the robot command as TwistStamped (default Twist)")
     p.add_argument("--nodes", choices=NODE_LAYOUTS, default=DEFAULT_NODES,
                    help=f"human/assistance nodes in the worker's executor or as child processes "
                         f"(default {DEFAULT_NODES})")
@@ -112,15 +125,31 @@ class WorkerStack:
         nodes: ``inprocess`` or ``processes``. bag_dir: None = no bags.
         sim: default simulation mode. ros_args: extra ROS arguments for every node.
         prefix: namespace prefix; the namespace is ``<prefix>/<worker_id>``.
+        contract: ``sa_qd`` or ``standard`` (needs ``assist='external'``). stepping:
+            ``sim-time`` or ``wall-clock`` (standard contract). user_stamped, robot_stamped:
+            TwistStamped instead of Twist on ``human/cmd_vel`` / ``cmd_vel`` (standard contract).
     """
 
     def __init__(self, *, worker_id: str, assist: str = "ho", nodes: str = DEFAULT_NODES,
                  bag_dir: Path | None = None, sim: str = "kinematic", ros_args: list[str] | None = None,
-                 prefix: str | None = None, executor: str = DEFAULT_EXECUTOR) -> None:
+                 prefix: str | None = None, executor: str = DEFAULT_EXECUTOR, contract: str = "sa_qd",
+                 stepping: str = "sim-time", user_stamped: bool = False, robot_stamped: bool = False) -> None:
         from sa_qd_assist.ros.ros_common import DEFAULT_WORKER_NS, worker_namespace
 
         if assist not in ASSIST_CHOICES:
             raise ValueError(f"assist: expected one of {', '.join(ASSIST_CHOICES)}, got {assist!r}")
+        if contract not in CONTRACTS:
+            raise ValueError(f"contract: expected one of {', '.join(CONTRACTS)}, got {contract!r}")
+        if stepping not in STEPPING:
+            raise ValueError(f"stepping: expected one of {', '.join(STEPPING)}, got {stepping!r}")
+        if contract == "standard" and assist != "external":
+            raise ValueError(f"--contract standard drives your own node: it needs --assist external, got {assist!r}")
+        if contract != "standard" and (stepping != "sim-time" or user_stamped or robot_stamped):
+            raise ValueError("--stepping, --user-stamped and --robot-stamped need --contract standard")
+        self.contract = contract
+        self.stepping = stepping
+        self.user_stamped = bool(user_stamped)
+        self.robot_stamped = bool(robot_stamped)
         if nodes not in NODE_LAYOUTS:
             raise ValueError(f"nodes: expected one of {', '.join(NODE_LAYOUTS)}, got {nodes!r}")
         self.worker_id = worker_id
@@ -168,15 +197,18 @@ class WorkerStack:
         finally:
             probe.destroy_node()
         self.executor = make_executor(self.executor_kind)
-        arm = ArmNode(namespace=ns, **lean_node_kwargs([Parameter("sim", value=self.sim)]))
+        arm = ArmNode(namespace=ns, **lean_node_kwargs([
+            Parameter("sim", value=self.sim), Parameter("contract", value=self.contract),
+            Parameter("user_stamped", value=self.user_stamped), Parameter("robot_stamped", value=self.robot_stamped)]))
         self.nodes.append(arm)
+        relayed = self.contract == "standard"
         set_policy = None
         external = self.assist == "external"
         if self.layout == "inprocess":
             from sa_qd_assist.ros.assistance_node import AssistanceNode
             from sa_qd_worker.ros.human_node import HumanNode
 
-            self.nodes.append(HumanNode(namespace=ns, **lean_node_kwargs()))
+            self.nodes.append(HumanNode(namespace=ns, **lean_node_kwargs([Parameter("relayed", value=relayed)])))
             if not external:
                 assist = AssistanceNode(namespace=ns, **lean_node_kwargs([
                     Parameter("policy", value=self.assist), Parameter("mode", value="lockstep")]))
@@ -186,9 +218,9 @@ class WorkerStack:
                     result = assist.set_parameters([Parameter("policy", value=name)])[0]
                     done(None if result.successful else result.reason)
         else:
-            self._start_children(ns, external)
+            self._start_children(ns, external, relayed)
         self.worker = WorkerNode(arm, worker_id=self.worker_id, assist=self.assist, set_policy=set_policy,
-                                 bag_dir=self.bag_dir, namespace=ns,
+                                 bag_dir=self.bag_dir, stepping=self.stepping, namespace=ns,
                                  **(lean_node_kwargs() if self.layout == "inprocess" or external else {}))
         self.nodes.append(self.worker)
         if self.layout == "processes" and not external:
@@ -227,7 +259,7 @@ class WorkerStack:
                 return
             time.sleep(0.1)
 
-    def _start_children(self, ns: str, external: bool) -> None:
+    def _start_children(self, ns: str, external: bool, relayed: bool = False) -> None:
         from sa_qd_assist.ros.ros_common import EXECUTOR_ENV, PARENT_PID_ENV
         from sa_qd_worker.ros.processes import RosProcessGroup
 
@@ -236,7 +268,8 @@ class WorkerStack:
                                      log_dir=log_dir, localhost_only=False,
                                      env={PARENT_PID_ENV: str(os.getpid()), EXECUTOR_ENV: self.executor_kind})
         common = ["--ros-args", *self.ros_args, "-r", f"__ns:={ns}"]
-        self.group.python("-m", "sa_qd_worker.ros.human_node", *common, name="human", stdout=None, stderr=None)
+        self.group.python("-m", "sa_qd_worker.ros.human_node", *common, "-p", f"relayed:={str(relayed).lower()}",
+                          name="human", stdout=None, stderr=None)
         if not external:
             self.group.python("-m", "sa_qd_assist.ros.assistance_node", *common, "-p", f"policy:={self.assist}",
                               "-p", "mode:=lockstep", name="assistance", stdout=None, stderr=None)
@@ -315,7 +348,9 @@ def run(args: argparse.Namespace) -> int:
         if bag_dir is not None:
             check_writable_dir(bag_dir, "--bag-dir")
         stack = WorkerStack(worker_id=worker_id, assist=args.assist, nodes=args.nodes, bag_dir=bag_dir,
-                            sim=args.sim, ros_args=args.ros_args, prefix=args.prefix, executor=args.executor)
+                            sim=args.sim, ros_args=args.ros_args, prefix=args.prefix, executor=args.executor,
+                            contract=args.contract, stepping=args.stepping, user_stamped=args.user_stamped,
+                            robot_stamped=args.robot_stamped)
     except ValueError as exc:
         print(f"sa-qd worker: {exc}", file=sys.stderr)
         return 2
@@ -327,6 +362,7 @@ def run(args: argparse.Namespace) -> int:
         return 1
     print(json.dumps({"event": "ready", "worker_id": worker_id, "service": service,
                       "namespace": stack.namespace, "assist": args.assist, "nodes": args.nodes,
+                      "contract": args.contract, "stepping": args.stepping if args.contract == "standard" else None,
                       "executor": args.executor,
                       "bag_dir": str(bag_dir) if bag_dir else None}), flush=True)
     return stack.spin()

@@ -15,6 +15,16 @@ Episode protocol: publish ``episode_start`` + ``scene`` (latched), wait for the 
 * live: every ``1 / rate_hz`` s of wall-clock time, advance with the latest robot twist
   (sample-and-hold; zero before the first) and publish the next observation.
 
+Standard contract (parameter ``contract:=standard``, docs/topics.md "Plugging in your own
+node"): the assistance node sees standard messages only. The arm also publishes the latched
+``goals`` (PoseArray of grasp targets) and ``objects`` (MarkerArray), live ``tf`` /
+``tf_static`` (when the ``tf2_msgs`` interfaces are installed), and relays the simulated
+user's twist (``sim_user/cmd_vel``) on ``human/cmd_vel`` (Twist, or TwistStamped with
+``user_stamped``); it takes the robot command on ``cmd_vel`` (Twist, or TwistStamped with
+``robot_stamped``); a ``belief`` is optional. Sim time runs on across episodes (never
+backwards). Lockstep on sim time: tick k's observation and user twist, then ``clock``
+advances one period, then the arm waits for that period's command; wall-clock: as live.
+
 Every message it publishes or receives during an episode goes to the episode's bag
 (the recorder is given by the worker): it sees every topic of the contract, so no extra
 recording subscriptions are needed. Run alone::
@@ -34,7 +44,7 @@ from typing import Any
 
 import numpy as np
 import rclpy
-from geometry_msgs.msg import PoseStamped, Twist
+from geometry_msgs.msg import PoseArray, PoseStamped, Twist, TwistStamped
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message, serialize_message
 from rosgraph_msgs.msg import Clock
@@ -52,6 +62,7 @@ from sa_qd_assist.ros.ros_common import (
 )
 from sa_qd_msgs.msg import Belief, EpisodeAck, EpisodeStart, Scene
 from sa_qd_worker.ros.bag import joint_state_cdr, msgtype_name
+from sa_qd_worker.ros.request_options import CONTRACTS
 from sa_qd_worker.sim.episode import DEFAULT_RATE_HZ, SIM_MODES, Episode, shared_arm
 from sa_qd_worker.sim.human_model import DEFAULT_ADVANCE_RULE
 from sa_qd_worker.sim.lockstep import TickInputs
@@ -67,6 +78,19 @@ _PUBLISHED = (
 _SUBSCRIBED = (
     ("robot_cmd", Twist), ("user_cmd", Twist), ("belief", Belief), ("episode_ack", EpisodeAck),
 )
+#: Standard contract: the graph must look the same for this long [s] (wall) before an
+#: episode starts on a changed graph, so a node that just joined has all its subscriptions
+#: matched (volatile topics lose what is published before a match).
+SETTLE_S = 0.5
+
+
+def _tf_message_type() -> type | None:
+    """``tf2_msgs/msg/TFMessage`` if its interfaces are installed (scripts/setup.sh builds them)."""
+    try:
+        from tf2_msgs.msg import TFMessage
+    except ImportError:
+        return None
+    return TFMessage
 
 
 class EpisodeConfig:
@@ -123,21 +147,55 @@ class ArmNode(Node):
         self.frame_id = self.declare_parameter("frame_id", cv.BASE_FRAME).value
         if self.sim not in SIM_MODES:
             raise ValueError(f"parameter sim: expected one of {', '.join(SIM_MODES)}, got {self.sim!r}")
+        self.contract = self.declare_parameter("contract", "sa_qd").value
+        self.user_stamped = bool(self.declare_parameter("user_stamped", False).value)
+        self.robot_stamped = bool(self.declare_parameter("robot_stamped", False).value)
+        if self.contract not in CONTRACTS:
+            raise ValueError(f"parameter contract: expected one of {', '.join(CONTRACTS)}, got {self.contract!r}")
+        self.standard = self.contract == "standard"
         self.arm = shared_arm(self.sim)
         self.joint_names = tuple(getattr(self.arm, "joint_names", ()))
+        published, subscribed = list(_PUBLISHED), list(_SUBSCRIBED)
+        self._robot_cls = TwistStamped if self.standard and self.robot_stamped else Twist
+        self._user_cls = TwistStamped if self.standard and self.user_stamped else Twist
+        self._tf_cls = None
+        if self.standard:
+            from visualization_msgs.msg import MarkerArray
+
+            self._tf_cls = _tf_message_type()
+            published += [("goals", PoseArray, True), ("objects", MarkerArray, True),
+                          ("user_cmd", self._user_cls, False)]
+            subscribed = [("robot_cmd", self._robot_cls), ("user_sim", Twist), ("belief", Belief),
+                          ("episode_ack", EpisodeAck)]
+            if self._tf_cls is None:
+                self.get_logger().warning("tf2_msgs is not installed (scripts/setup.sh builds it): no live tf")
         self._pub = {}
         self._topic = {}
-        for key, cls, latched in _PUBLISHED:
+        for key, cls, latched in published:
             pub = publisher(self, cls, key, LATCHED_QOS if latched else LOCKSTEP_QOS)
             self._pub[key] = pub
             self._topic[key] = (pub.topic_name, msgtype_name(cls), latched)
-        handlers = {"robot_cmd": self._on_robot, "user_cmd": self._on_user,
+        self._live_tf: dict[str, Any] = {}
+        if self._tf_cls is not None:  # relative: <ns>/tf, the namespaced-robot convention; not recorded
+            self._live_tf = {"tf": self.create_publisher(self._tf_cls, "tf", LOCKSTEP_QOS),
+                             "tf_static": self.create_publisher(self._tf_cls, "tf_static", LATCHED_QOS)}
+        handlers = {"robot_cmd": self._on_robot, "user_cmd": self._on_user, "user_sim": self._on_user,
                     "belief": self._on_belief, "episode_ack": self._on_ack}
         self._subs = {}
-        for key, cls in _SUBSCRIBED:
+        for key, cls in subscribed:
             sub = subscription(self, cls, key, handlers[key], LOCKSTEP_QOS, raw=True)
             self._subs[key] = sub
             self._topic[key] = (sub.topic_name, msgtype_name(cls), False)
+        # Standard contract: sim time never goes backwards (rclpy timers and tf buffers
+        # misbehave on a jump back, measured: docs/topics.md); each episode starts at the
+        # last clock published. Stamps are t0 + tick time, bag log times the tick time.
+        self._t0_ns = 0
+        self._clock_ns = 0
+        self._period_ns = 0
+        self._graph_sig: tuple = ()
+        self._graph_sig_t = 0.0
+        self._started_sig: tuple = ()
+        self._last_belief: np.ndarray | None = None
         # Episode ids start from the wall clock so a restarted arm never reuses one.
         self._episode_id = time.time_ns() // 1000
         self._ep: Episode | None = None
@@ -198,13 +256,16 @@ class ArmNode(Node):
         self._cfg = config
         self._inputs = TickInputs(lockstep=config.lockstep,
                                   need_user=config.wait_human and config.lockstep,
-                                  need_belief=config.need_belief)
+                                  need_belief=config.need_belief and not self.standard)
         self._rec = recorder
         self._on_done = on_done
         self._episode_id += 1
         self._acked = not config.wait_human
-        self._ready = not config.wait_assist
+        self._ready = not config.wait_assist or self.standard
         self._now_ns = 0
+        self._t0_ns = self._clock_ns if self.standard else 0
+        self._period_ns = cv.standard_period_ns(config.rate_hz)
+        self._last_belief = None
         self.tick_latencies = []
         if recorder is not None:
             for name, mtype, latched in self._topic.values():
@@ -223,7 +284,8 @@ class ArmNode(Node):
         waypoints = SimulatedHuman(scenario, self._ep.scene, advance_rule=config.advance_rule).waypoints
         topics = {k: self.resolve_topic_name(name) for k, (name, _, _) in VIZ_TOPICS.items()}
         return VizRecorder(recorder, self._ep.arm, self._ep.scene, waypoints=waypoints,
-                           human_goal=scenario.human_goal, topics=topics, frame_id=self.frame_id)
+                           human_goal=scenario.human_goal, topics=topics, frame_id=self.frame_id,
+                           stamp_offset_ns=self._t0_ns)
 
     def peers_missing(self, config: EpisodeConfig | None = None, *, assist: bool = True) -> list[str]:
         """What the episode still waits for on the graph: matched subscribers of ``ee_pose``
@@ -231,6 +293,8 @@ class ArmNode(Node):
         ``human/cmd_vel`` / ``episode_ack``. Empty when everything is connected.
         ``assist=False`` leaves the assistance node out (a worker starting before it)."""
         cfg = config or self._cfg
+        if self.standard:
+            return self._standard_peers_missing(cfg, assist)
         missing = []
         n_pose = int(cfg.wait_human) + int(cfg.wait_assist and assist)
         if self._pub["ee_pose"].get_subscription_count() < n_pose:
@@ -242,11 +306,45 @@ class ArmNode(Node):
                 missing.append(f"a publisher of {self._topic[key][0]}")
         return missing
 
+    def _standard_peers_missing(self, cfg: EpisodeConfig, assist: bool) -> list[str]:
+        missing = []
+        if cfg.wait_human:
+            if self._pub["ee_pose"].get_subscription_count() < 1:
+                missing.append(f"a subscriber of {self._topic['ee_pose'][0]} (human node)")
+            for key in ("user_sim", "episode_ack"):
+                if self._subs[key].get_publisher_count() < 1:
+                    missing.append(f"a publisher of {self._topic[key][0]} (human node)")
+        if assist:
+            if self._subs["robot_cmd"].get_publisher_count() < 1:
+                kind = "TwistStamped" if self.robot_stamped else "Twist"
+                missing.append(f"a publisher of {self._topic['robot_cmd'][0]} ({kind}, reliable: your node's command)")
+            if cfg.lockstep and self._pub["clock"].get_subscription_count() < 1:
+                clock = self._topic["clock"][0]
+                missing.append(f"a subscriber of {clock} (start your node with use_sim_time:=true and "
+                               f"-r /clock:={clock}; a node that ignores sim time needs --stepping wall-clock)")
+        return missing
+
+    def _graph_settled(self) -> bool:
+        """Standard contract: the matched endpoints of every topic have not changed for
+        :data:`SETTLE_S` (or are those of the last episode's start)."""
+        sig = (tuple(p.get_subscription_count() for p in self._pub.values())
+               + tuple(s.get_publisher_count() for s in self._subs.values()))
+        now = time.monotonic()
+        if sig != self._graph_sig:
+            self._graph_sig, self._graph_sig_t = sig, now
+        if sig == self._started_sig or now - self._graph_sig_t >= SETTLE_S:
+            self._started_sig = sig
+            return True
+        return False
+
     def _maybe_connect(self) -> None:
         if self._state != "connecting" or self.peers_missing():
             return
+        if self.standard and not self._graph_settled():
+            return
         config = self._cfg
         start = EpisodeStart()
+        start.header.stamp = cv.ns_to_time(self._t0_ns)
         start.header.frame_id = self.frame_id
         start.episode = self._episode_id
         start.scenario = cv.scenario_msg(self._scenario)
@@ -255,7 +353,14 @@ class ArmNode(Node):
         start.advance_rule = config.advance_rule
         self._publish("episode_start", start)
         self._publish("scene", cv.scene_msg(self._ep.scene, episode=self._episode_id, dt=self._ep.dt,
-                                            frame_id=self.frame_id))
+                                            ns=self._t0_ns, frame_id=self.frame_id))
+        if self.standard:
+            from sa_qd_worker.ros.viz import objects_cdr, tf_static_cdr
+
+            self._publish("goals", cv.goals_pose_array(self._ep.scene, self._t0_ns, self.frame_id))
+            self._publish_raw("objects", objects_cdr(self._ep.scene, self._t0_ns, self.frame_id))
+            if self._live_tf:
+                self._live_tf["tf_static"].publish(tf_static_cdr(self._ep.arm, self._t0_ns, self.frame_id))
         if self._viz is not None:
             self._viz.start(self._now_ns)
         self._state = "handshake"
@@ -277,6 +382,15 @@ class ArmNode(Node):
         if self._rec is not None:
             self._rec.write(self._topic[key][0], self._now_ns, data if bag_data is None else bag_data)
 
+    def _publish_raw(self, key: str, data: bytes) -> None:
+        self._pub[key].publish(data)
+        if self._rec is not None:
+            self._rec.write(self._topic[key][0], self._now_ns, data)
+
+    def _publish_clock(self, stamp_ns: int) -> None:
+        self._clock_ns = stamp_ns
+        self._publish("clock", cv.clock_msg(stamp_ns))
+
     def _record(self, key: str, data: bytes) -> None:
         if self._rec is not None:
             self._rec.write(self._topic[key][0], self._now_ns, data)
@@ -291,9 +405,12 @@ class ArmNode(Node):
             self._live_timer = self.create_timer(self._ep.dt, self._live_step, clock=self._steady)
 
     def _publish_observation(self) -> None:
+        if self.standard:
+            self._publish_standard_observation()
+            return
         obs = self._ep.observe()
         self._now_ns = ns = cv.tick_ns(obs.tick, self._ep.dt)
-        self._publish("clock", cv.clock_msg(ns))
+        self._publish_clock(ns)
         if self.joint_names:
             msg = cv.joint_state_msg(self.joint_names, obs.q, obs.qd, ns, self.frame_id)
             bag = None if self._rec is None else joint_state_cdr(self.joint_names, obs.q, obs.qd, ns, self.frame_id)
@@ -301,6 +418,28 @@ class ArmNode(Node):
         if self._viz is not None:
             self._viz.tick(ns)
         self._publish("ee_pose", cv.pose_msg(obs.ee_pos, obs.ee_quat, ns, self.frame_id))
+        self._t_progress = self._t_published = time.monotonic()
+
+    def _publish_standard_observation(self) -> None:
+        """Tick k at sim time t0 + k * period: joint_states, tf, ee_pose (and, in wall-clock
+        stepping, the clock at that time). In sim-time stepping the clock advances to the end
+        of the period only once the user's twist is relayed (:meth:`_on_user`)."""
+        obs = self._ep.observe()
+        self._now_ns = rel = obs.tick * self._period_ns
+        stamp = self._t0_ns + rel
+        if not self._cfg.lockstep:
+            self._publish_clock(stamp)
+        if self.joint_names:
+            msg = cv.joint_state_msg(self.joint_names, obs.q, obs.qd, stamp, self.frame_id)
+            bag = None if self._rec is None else joint_state_cdr(self.joint_names, obs.q, obs.qd, stamp, self.frame_id)
+            self._publish("joint_states", msg, bag)
+        if self._viz is not None:
+            self._viz.tick(rel)
+        if self._live_tf:
+            from sa_qd_worker.ros.viz import tf_cdr
+
+            self._live_tf["tf"].publish(tf_cdr(self._ep.arm, stamp, self.frame_id))
+        self._publish("ee_pose", cv.pose_msg(obs.ee_pos, obs.ee_quat, stamp, self.frame_id))
         self._t_progress = self._t_published = time.monotonic()
 
     def _advance(self, robot: np.ndarray, belief: np.ndarray | None, user: np.ndarray | None) -> None:
@@ -323,13 +462,14 @@ class ArmNode(Node):
                                    f"{self._now_ns} ns (the assistance node answered out of step)")
                 return
             self.tick_latencies.append(time.monotonic() - self._t_published)
-            self._advance(sample.robot_twist, sample.belief, sample.user_twist)
+            belief = self._last_belief if self.standard else sample.belief
+            self._advance(sample.robot_twist, belief, sample.user_twist)
 
     def _live_step(self) -> None:
         if self._state != "running":
             return
         sample = self._inputs.latest()
-        self._advance(sample.robot_twist, sample.belief, sample.user_twist)
+        self._advance(sample.robot_twist, self._last_belief if self.standard else sample.belief, sample.user_twist)
 
     def _finish(self, result: dict | None, error: str) -> None:
         if self._live_timer is not None:
@@ -363,6 +503,16 @@ class ArmNode(Node):
             names = {"user": f"a human Twist on {self._topic['user_cmd'][0]}",
                      "robot": f"a robot Twist on {self._topic['robot_cmd'][0]}",
                      "belief": f"a Belief on {self._topic['belief'][0]}"}
+            if self.standard:
+                clock = self._topic["clock"][0]
+                names["user"] = f"the simulated user's Twist on {self._topic['user_sim'][0]} (human node)"
+                names["robot"] = (
+                    f"your node's command on {self._topic['robot_cmd'][0]} "
+                    f"({'TwistStamped' if self.robot_stamped else 'Twist'}) for the period ending at sim time "
+                    f"{(self._t0_ns + self._now_ns + self._period_ns) * 1e-9:.3f} s on {clock}; is it running with "
+                    f"use_sim_time:=true, -r /clock:={clock}, and a timer at {cfg.rate_hz:g} Hz or faster? "
+                    f"A slower timer skips periods (rate mismatch); a node that ignores sim time needs "
+                    f"--stepping wall-clock")
             missing = [names[m] for m in self._inputs.missing()]
             self._finish(None, f"tick {self._ep.tick}: no input within {cfg.tick_timeout_s:g} s: "
                                f"waiting for {' and '.join(missing)}")
@@ -371,12 +521,16 @@ class ArmNode(Node):
         if self._state != "running":
             return
         self._record("robot_cmd", data)
-        self._inputs.push_robot(cv.twist_from_msg(deserialize_message(data, Twist)))
+        msg = deserialize_message(data, self._robot_cls)
+        self._inputs.push_robot(cv.twist_from_msg(msg.twist if self._robot_cls is TwistStamped else msg))
         if self._cfg.lockstep:
             self._try_step()
 
     def _on_user(self, data: bytes) -> None:
         if self._state == "idle":
+            return
+        if self.standard:
+            self._on_user_sim(data)
             return
         self._record("user_cmd", data)
         twist = cv.twist_from_msg(deserialize_message(data, Twist))
@@ -385,8 +539,31 @@ class ArmNode(Node):
             if self._cfg.lockstep:
                 self._try_step()
 
+    def _on_user_sim(self, data: bytes) -> None:
+        """Standard contract: the simulated user's twist of this tick. Relay it on
+        ``human/cmd_vel`` (the arm is the one publisher of every input of a tick, so the
+        node has it before the clock moves), then advance the clock one period (sim-time)."""
+        if self._state != "running":
+            return
+        self._record("user_sim", data)
+        twist = cv.twist_from_msg(deserialize_message(data, Twist))
+        stamp = self._t0_ns + self._now_ns
+        self._publish("user_cmd", cv.twist_stamped_msg(twist, stamp, self.frame_id) if self.user_stamped
+                      else cv.twist_msg(twist))
+        self._inputs.push_user(twist)
+        if self._cfg.lockstep:
+            self._publish_clock(stamp + self._period_ns)
+            self._try_step()
+
     def _on_belief(self, data: bytes) -> None:
         if self._state == "idle":
+            return
+        if self.standard:  # optional: recorded, the latest one is the result's belief
+            if self._state == "running":
+                self._record("belief", data)
+                self._last_belief, _ = cv.belief_from_msg(deserialize_message(data, Belief))
+                if self._viz is not None:
+                    self._viz.belief(self._now_ns, self._last_belief)
             return
         msg = deserialize_message(data, Belief)
         if msg.episode != self._episode_id:

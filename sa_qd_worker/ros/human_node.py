@@ -3,7 +3,10 @@
 On a new latched ``episode_start`` it builds the :class:`SimulatedHuman` of the scenario
 and answers ``episode_ack``; then for every ``ee_pose`` it publishes the user's
 ``human/cmd_vel`` Twist, as a joystick teleop would. Poses of an earlier episode are
-dropped: the first pose of an episode must be stamped 0 and stamps must increase.
+dropped: the first pose of an episode must carry the ``EpisodeStart`` stamp (0 in the sa-qd
+contract; the standard contract's sim time runs on across episodes) and stamps must increase.
+Parameter ``relayed`` (default false): publish on ``sim_user/cmd_vel`` instead, for the
+standard contract, where the arm relays the user's command to the assistance node.
 
 Run alone: ``python -m sa_qd_worker.ros.human_node --ros-args -r __ns:=/sa_qd/workers/w1``.
 """
@@ -34,17 +37,19 @@ __all__ = ["HumanNode", "main"]
 
 
 class HumanNode(Node):
-    """The simulated user (no parameters beyond the standard ones)."""
+    """The simulated user. Parameter ``relayed`` (bool): publish on ``sim_user/cmd_vel``."""
 
     def __init__(self, node_name: str = "human", **node_kwargs: Any) -> None:
         super().__init__(node_name, **node_kwargs)
-        self._cmd_pub = publisher(self, Twist, "user_cmd", LOCKSTEP_QOS)
+        relayed = bool(self.declare_parameter("relayed", False).value)
+        self._cmd_pub = publisher(self, Twist, "user_sim" if relayed else "user_cmd", LOCKSTEP_QOS)
         self._ack_pub = publisher(self, EpisodeAck, "episode_ack", LOCKSTEP_QOS)
         subscription(self, EpisodeStart, "episode_start", self._on_start, LATCHED_QOS)
         subscription(self, PoseStamped, "ee_pose", self._on_pose, LOCKSTEP_QOS)
         self._human: SimulatedHuman | None = None
         self._episode: int | None = None
         self._last_ns = -1
+        self._start_ns = 0
 
     def _on_start(self, msg: EpisodeStart) -> None:
         if msg.episode == self._episode:
@@ -59,6 +64,7 @@ class HumanNode(Node):
             return
         self._episode = msg.episode
         self._last_ns = -1
+        self._start_ns = cv.stamp_ns(msg)
         ack = EpisodeAck(header=msg.header, episode=msg.episode, node=self.get_fully_qualified_name())
         self._ack_pub.publish(ack)
 
@@ -66,7 +72,7 @@ class HumanNode(Node):
         if self._human is None:
             return
         ns = cv.stamp_ns(msg)
-        if (self._last_ns < 0 and ns != 0) or (self._last_ns >= 0 and ns <= self._last_ns):
+        if (self._last_ns < 0 and ns != self._start_ns) or (self._last_ns >= 0 and ns <= self._last_ns):
             return  # a pose of an earlier episode
         self._last_ns = ns
         pos, _ = cv.pose_from_msg(msg)

@@ -35,8 +35,9 @@ from sa_qd_worker.ros.bag import COMPRESSIONS
 from sa_qd_worker.sim.episode import DEFAULT_RATE_HZ, RATE_LIMITS_HZ, SIM_MODES
 from sa_qd_worker.sim.human_model import ADVANCE_RULES, DEFAULT_ADVANCE_RULE
 
-__all__ = ["ASSIST_CHOICES", "MAX_OPTIONS_CHARS", "MAX_RUN_ID_CHARS", "MAX_TOKEN_CHARS", "TOKEN_ENV",
-           "EvaluationOptions", "check_run_id", "check_token", "env_token", "parse_options", "resolve_policy"]
+__all__ = ["ASSIST_CHOICES", "CONTRACTS", "MAX_OPTIONS_CHARS", "MAX_RUN_ID_CHARS", "MAX_TOKEN_CHARS", "STEPPING",
+           "TOKEN_ENV", "EvaluationOptions", "check_run_id", "check_token", "env_token", "parse_options",
+           "resolve_policy"]
 
 #: Longest ``options_json`` accepted (the full set of options is ~200 characters).
 MAX_OPTIONS_CHARS = 4096
@@ -49,6 +50,12 @@ MAX_RUN_ID_CHARS = 64
 
 #: What a worker can run: one of the policies in its own assistance node, or ``external``.
 ASSIST_CHOICES: tuple[str, ...] = (*POLICY_NAMES, "external")
+#: How a worker talks to its assistance node: ``sa_qd`` (Scene, Belief per tick, k-th pose
+#: paired with k-th twist) or ``standard`` (standard messages only; docs/topics.md).
+CONTRACTS: tuple[str, ...] = ("sa_qd", "standard")
+#: How the standard contract steps: ``sim-time`` (lockstep on /clock, bit-identical) or
+#: ``wall-clock`` (the arm advances every dt of wall time; not bit-identical).
+STEPPING: tuple[str, ...] = ("sim-time", "wall-clock")
 
 
 @dataclass(frozen=True)

@@ -1,11 +1,12 @@
 """What a 3-D viewer needs in an evaluation bag: ``/tf``, ``/tf_static``, ``/robot_description``
 and ``/scene_markers`` (docs/topics.md, "Visualization topics").
 
-No wheel of ``tf2_msgs`` / ``visualization_msgs`` exists for our pip-installed Jazzy, so
-these messages are built and serialized (CDR) with **rosbags' type store**
-(``Stores.ROS2_JAZZY`` ships their standard definitions), not with rclpy: they go into the
-bag only, with the full message definitions, and are read by ``ros2 bag``, rosbags, the
-``mcap`` ROS 2 decoder, Foxglove and RViz (via ``ros2 bag play``) like any other topic.
+These messages are built and serialized (CDR) with **rosbags' type store**
+(``Stores.ROS2_JAZZY`` ships their standard definitions), not with rclpy (``tf2_msgs`` has no
+wheel; scripts/setup.sh builds it, but bags do not need it). The bytes go into the bag with
+the full message definitions, read by ``ros2 bag``, rosbags, the ``mcap`` ROS 2 decoder,
+Foxglove and RViz (via ``ros2 bag play``) like any other topic; the standard contract's arm
+also publishes the same bytes live (:func:`tf_cdr`, :func:`tf_static_cdr`, :func:`objects_cdr`).
 
 * ``/tf`` (tf2_msgs/TFMessage), one per tick: every moving link of the JACO2, its PyBullet
   link state (:meth:`sa_qd_worker.sim.arm.JacoArm.link_poses`) as a transform from
@@ -39,7 +40,8 @@ from sa_qd_worker.ros.bag import typestore
 from sa_qd_worker.sim import arm as arm_module
 from sa_qd_worker.sim.robot_description import visual_urdf
 
-__all__ = ["VIZ_TOPICS", "VizRecorder", "belief_colour", "tf_message_cdr", "tf_tree_problems"]
+__all__ = ["VIZ_TOPICS", "VizRecorder", "belief_colour", "objects_cdr", "tf_cdr", "tf_message_cdr", "tf_static_cdr",
+           "tf_tree_problems"]
 
 #: key -> (absolute topic name, message type, latched) of the visualization topics.
 VIZ_TOPICS: dict[str, tuple[str, str, bool]] = {
@@ -157,12 +159,18 @@ class VizRecorder:
         human_goal: index of the user's goal (labelled), or None.
         topics: key -> resolved topic name (default: :data:`VIZ_TOPICS`' names).
         frame_id: the base frame (``base_link``).
+        stamp_offset_ns: added to every header stamp [ns] (the standard contract's monotonic
+            sim time); bag log times stay the episode's own sim time.
+        write_tf: write ``/tf`` and ``/tf_static`` (False: the arm publishes them live and
+            records what it published).
     """
 
     def __init__(self, recorder: Any, arm: Any, scene: Any, *, waypoints: Any = None,
                  human_goal: int | None = None, topics: dict[str, str] | None = None,
-                 frame_id: str = "base_link") -> None:
+                 frame_id: str = "base_link", stamp_offset_ns: int = 0, write_tf: bool = True) -> None:
         self.rec = recorder
+        self.offset_ns = int(stamp_offset_ns)
+        self.write_tf = bool(write_tf)
         self.arm = arm
         self.scene = scene
         self.waypoints = None if waypoints is None else np.asarray(waypoints, dtype=np.float64)
@@ -171,29 +179,28 @@ class VizRecorder:
         self.topics = {k: (topics or {}).get(k, name) for k, (name, _, _) in VIZ_TOPICS.items()}
         self.m = _Msgs()
         for key, (_, mtype, latched) in VIZ_TOPICS.items():
-            recorder.add_topic(self.topics[key], mtype, latched=latched)
+            if write_tf or key not in ("tf", "tf_static"):
+                recorder.add_topic(self.topics[key], mtype, latched=latched)
         self._last_belief: tuple[float, ...] | None = None
 
     # --- per episode ----------------------------------------------------------------------
     def start(self, ns: int, belief: Sequence[float] | None = None) -> None:
         """Write ``/tf_static``, ``/robot_description`` and the full marker set at sim time ``ns``."""
-        m, fid = self.m, self.frame_id
-        static = [m.transform(ns, fid, self.arm.root_link, (0.0, 0.0, 0.0), _IDENTITY)]
-        static += [m.transform(ns, parent, child, pos, quat) for parent, child, pos, quat in self.arm.fixed_links()]
-        self.rec.write(self.topics["tf_static"], ns, m.cdr(m.TFMessage(transforms=static), VIZ_TOPICS["tf_static"][1]))
+        m, stamp = self.m, ns + self.offset_ns
+        if self.write_tf:
+            self.rec.write(self.topics["tf_static"], ns, tf_static_cdr(self.arm, stamp, self.frame_id, m))
         self.rec.write(self.topics["robot_description"], ns,
                        m.cdr(m.String(data=visual_urdf()), VIZ_TOPICS["robot_description"][1]))
         n = self.scene.n_goals
         probs = [1.0 / n] * n if belief is None else [float(p) for p in belief]
-        markers = self._scene_markers(ns) + self._belief_markers(ns, probs)
+        markers = self._scene_markers(stamp) + self._belief_markers(stamp, probs)
         self._write_markers(ns, markers)
         self._last_belief = tuple(probs)
 
     def tick(self, ns: int) -> None:
         """Write the tick's ``/tf`` (every moving link of the arm) at sim time ``ns``."""
-        fid = self.frame_id
-        self.rec.write(self.topics["tf"], ns,
-                       tf_message_cdr(ns, [(fid, name, pos, quat) for name, pos, quat in self.arm.link_poses()]))
+        if self.write_tf:
+            self.rec.write(self.topics["tf"], ns, tf_cdr(self.arm, ns + self.offset_ns, self.frame_id))
 
     def belief(self, ns: int, probs: Sequence[float]) -> None:
         """Write the bottles coloured by ``probs``, when it differs from the last one written
@@ -204,7 +211,7 @@ class VizRecorder:
         if last is not None and max(abs(a - b) for a, b in zip(key, last, strict=True)) < 0.01:
             return
         self._last_belief = key
-        self._write_markers(ns, self._belief_markers(ns, key))
+        self._write_markers(ns, self._belief_markers(ns + self.offset_ns, key))
 
     # --- markers --------------------------------------------------------------------------
     def _write_markers(self, ns: int, markers: list[Any]) -> None:
@@ -249,6 +256,52 @@ class VizRecorder:
             out.append(m.marker(ns, fid, "user_waypoints", 1, M.SPHERE_LIST, scale=(0.012, 0.012, 0.012),
                                 rgba=(1.0, 0.8, 0.1, 1.0), points=pts))
         return out
+
+
+def tf_cdr(arm: Any, stamp_ns: int, frame_id: str = "base_link") -> bytes:
+    """CDR of one ``/tf`` message: every moving link of ``arm`` from ``frame_id``, stamp [ns]."""
+    return tf_message_cdr(stamp_ns, [(frame_id, name, pos, quat) for name, pos, quat in arm.link_poses()])
+
+
+def tf_static_cdr(arm: Any, stamp_ns: int, frame_id: str = "base_link", msgs: Any = None) -> bytes:
+    """CDR of the ``/tf_static`` message: ``frame_id`` -> the URDF root (identity) and every
+    fixed joint of ``arm``, stamp [ns]."""
+    m = msgs or _msgs()
+    static = [m.transform(stamp_ns, frame_id, arm.root_link, (0.0, 0.0, 0.0), _IDENTITY)]
+    static += [m.transform(stamp_ns, parent, child, pos, quat) for parent, child, pos, quat in arm.fixed_links()]
+    return m.cdr(m.TFMessage(transforms=static), VIZ_TOPICS["tf_static"][1])
+
+
+def objects_cdr(scene: Any, stamp_ns: int, frame_id: str = "base_link") -> bytes:
+    """CDR of a ``visualization_msgs/MarkerArray`` of what a perception stack would report:
+    the table (ns ``table``), one cylinder per goal bottle (ns ``objects``, id = goal index,
+    scenario order) and the obstacle sphere (ns ``obstacle``), all in ``frame_id``, stamp [ns].
+    No grasp targets, user waypoints or belief (the standard contract's ``objects`` topic)."""
+    m = _msgs()
+    M = m.Marker
+    hx, hy, hz = arm_module.TABLE_HALF_EXTENTS
+    r, h = frame.BOTTLE_RADIUS, frame.BOTTLE_HEIGHT
+    out = [m.marker(stamp_ns, frame_id, "table", 0, M.CUBE, pos=arm_module.TABLE_CENTER,
+                    scale=(2 * hx, 2 * hy, 2 * hz), rgba=(0.55, 0.42, 0.3, 1.0))]
+    for i, goal in enumerate(scene.goals):
+        x, y, z = (float(v) for v in goal.position)
+        out.append(m.marker(stamp_ns, frame_id, "objects", i, M.CYLINDER, pos=(x, y, z + 0.5 * h),
+                            scale=(2 * r, 2 * r, h), rgba=(0.3, 0.6, 0.9, 1.0)))
+    if scene.obstacle_center is not None:
+        d = 2.0 * scene.obstacle_radius
+        out.append(m.marker(stamp_ns, frame_id, "obstacle", 0, M.SPHERE, pos=scene.obstacle_center,
+                            scale=(d, d, d), rgba=(0.9, 0.15, 0.1, 0.6)))
+    return m.cdr(m.MarkerArray(markers=out), VIZ_TOPICS["markers"][1])
+
+
+_MSGS: _Msgs | None = None
+
+
+def _msgs() -> _Msgs:
+    global _MSGS
+    if _MSGS is None:
+        _MSGS = _Msgs()
+    return _MSGS
 
 
 def tf_tree_problems(path: Any, *, root: str = "base_link") -> list[str]:

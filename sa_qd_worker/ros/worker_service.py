@@ -26,12 +26,20 @@ from rclpy.node import Node
 
 from sa_qd_assist.core.scenario import Scenario, ScenarioError
 from sa_qd_assist.ros import conversions as cv
-from sa_qd_assist.ros.ros_common import LOCKSTEP_QOS, SERVICE_QOS, TOPICS, lean_node_kwargs, publisher, steady_clock
+from sa_qd_assist.ros.ros_common import (
+    LOCKSTEP_QOS,
+    SERVICE_QOS,
+    TOPICS,
+    lean_node_kwargs,
+    publisher,
+    steady_clock,
+)
 from sa_qd_msgs.msg import EvaluationResult
 from sa_qd_msgs.srv import EvaluateScenario
 from sa_qd_worker.ros.arm_node import ArmNode, EpisodeConfig
 from sa_qd_worker.ros.bag import BAG_FORMAT, EvaluationBag
 from sa_qd_worker.ros.request_options import (
+    STEPPING,
     EvaluationOptions,
     check_run_id,
     check_token,
@@ -77,11 +85,17 @@ class WorkerNode(Node):
         assist: the worker's ``--assist`` (a policy name, or ``external``).
         set_policy: see :data:`PolicySetter`; None for ``external``.
         bag_dir: where bags go (``<bag_dir>/<run_id>/eval_<id>_<worker>``); None: no bags.
+        stepping: standard contract (the arm's ``contract``): ``sim-time`` (lockstep) or
+            ``wall-clock``; the sa-qd contract always steps in lockstep.
     """
 
     def __init__(self, arm: ArmNode, *, worker_id: str, assist: str, set_policy: PolicySetter | None,
-                 bag_dir: Path | None, node_name: str = "worker", **node_kwargs: Any) -> None:
+                 bag_dir: Path | None, stepping: str = "sim-time", node_name: str = "worker",
+                 **node_kwargs: Any) -> None:
         super().__init__(node_name, **node_kwargs)
+        if stepping not in STEPPING:
+            raise ValueError(f"stepping: expected one of {', '.join(STEPPING)}, got {stepping!r}")
+        self.stepping = stepping if arm.standard else "sim-time"
         self.arm = arm
         self.worker_id = worker_id
         self.assist = assist
@@ -156,7 +170,8 @@ class WorkerNode(Node):
             check_token(opts.token, self._token)
             job.policy = resolve_policy(req.policy or opts.policy, worker_assist=self.assist)
             job.scenario = Scenario.from_dict(cv.scenario_dict_from_msg(req.scenario))
-            job.config = EpisodeConfig(rate_hz=opts.rate_hz, sim=opts.sim, lockstep=True,
+            job.config = EpisodeConfig(rate_hz=opts.rate_hz, sim=opts.sim, lockstep=self.stepping == "sim-time",
+                                       wait_assist=not self.arm.standard, need_belief=not self.arm.standard,
                                        tick_timeout_s=opts.tick_timeout_s, ready_timeout_s=opts.ready_timeout_s,
                                        advance_rule=opts.advance_rule, record_viz=opts.record_viz)
         except ScenarioError as exc:
@@ -192,6 +207,8 @@ class WorkerNode(Node):
                 compression=opts.compression, custom_data={
                     "sa_qd.policy": job.policy, "sa_qd.worker_id": self.worker_id, "sa_qd.run_id": req.run_id,
                     "sa_qd.evaluation_id": str(req.evaluation_id), "sa_qd.options": json.dumps(opts.to_dict()),
+                    "sa_qd.contract": self.arm.contract, "sa_qd.stepping": self.stepping,
+                    "sa_qd.bit_identical": "false" if self.stepping == "wall-clock" else "true",
                 })
         try:
             self.arm.start_episode(scenario, job.config, recorder=job.bag.recorder if job.bag else None,
