@@ -155,7 +155,7 @@ def test_search_finds_failures_of_the_example_node_repeatably(ros_group, tmp_pat
     start_example(ros_group, tmp_path, "/sa_qd/workers/w1")
     runs = []
     for name in ("a", "b"):
-        out = tmp_path / f"run-{name}"
+        out = tmp_path / name / "run"  # compare_runs.py pairs runs by folder name
         proc = ros_group.python("-m", "sa_qd_master.cli.main", "master", "--out", str(out), "--quiet", "--no-plots",
                                 "--wait-workers", "1", "--wait-timeout", "60", "--algorithm", "map-elites",
                                 "--space", "distance-rationality", "--goals", "2", "--evaluations", "30",
