@@ -7,6 +7,7 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+import time
 from collections import Counter
 from pathlib import Path
 
@@ -75,6 +76,40 @@ def test_example_node_sim_time_is_repeatable(ros_group, tmp_path, start_worker):
     clocks = [m.clock.sec * 10**9 + m.clock.nanosec for b in results
               for t, _, _, m in read_messages(Path(b["bag_path"])) if t == f"{ns}/clock"]
     assert clocks == sorted(clocks) and len(set(clocks)) == len(clocks)
+    # the latched topics of the last episode (three_goals), as a node joining now gets them
+    got = latched(ns)
+    assert len(got["goals"].poses) == 3
+    assert sorted(m.id for m in got["objects"].markers if m.ns == "objects") == [0, 1, 2]
+    assert {t.header.frame_id for t in got["tf_static"].transforms} >= {"base_link"}
+
+
+def latched(ns: str, timeout_s: float = 20.0) -> dict:
+    """The latched standard topics as a late joiner sees them: ``goals``, ``objects``, ``tf_static``."""
+    import rclpy
+    from geometry_msgs.msg import PoseArray
+    from rclpy.executors import SingleThreadedExecutor
+    from tf2_msgs.msg import TFMessage
+    from visualization_msgs.msg import MarkerArray
+
+    from sa_qd_assist.ros.ros_common import LATCHED_QOS
+
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx)
+    got: dict = {}
+    try:
+        node = rclpy.create_node("late_joiner", context=ctx)
+        for name, cls in (("goals", PoseArray), ("objects", MarkerArray), ("tf_static", TFMessage)):
+            node.create_subscription(cls, f"{ns}/{name}", lambda m, k=name: got.setdefault(k, m), LATCHED_QOS)
+        ex = SingleThreadedExecutor(context=ctx)
+        ex.add_node(node)
+        deadline = time.monotonic() + timeout_s
+        while len(got) < 3 and time.monotonic() < deadline:
+            ex.spin_once(timeout_sec=0.1)
+        ex.shutdown()
+        node.destroy_node()
+    finally:
+        ctx.try_shutdown()
+    return got
 
 
 def test_stamped_topics_give_the_same_results(ros_group, tmp_path, start_worker):
@@ -171,3 +206,21 @@ def test_search_finds_failures_of_the_example_node_repeatably(ros_group, tmp_pat
     assert len(recs) == 30
     assert any(not r["reached"] for r in recs), [r["assessment"] for r in recs]
     assert any(r["reached"] for r in recs)
+
+
+def test_optional_belief_is_recorded_and_reported(start_worker, start_node):
+    """A node that publishes a Belief besides its command: the bag records it and the result's
+    final belief is the node's."""
+    from sa_qd_worker.ros.bag import read_messages
+    from sa_qd_worker.ros.ros_client import WorkerClient
+
+    start_worker("--assist", "external", "--contract", "standard")
+    ns = "/sa_qd/workers/w1"
+    start_node("standard_belief.py", "--belief", "0.25", "0.75", "--ros-args", "-r", f"__ns:={ns}",
+               "-p", "use_sim_time:=true", "-r", f"/clock:={ns}/clock", ready="ready")
+    with WorkerClient(worker_id="w1", discover_timeout_s=30) as client:
+        res = client.evaluate(SCENARIOS["two_goals"], options={"tick_timeout_s": 20, "ready_timeout_s": 30},
+                              timeout_s=240)
+    assert res["final_belief"] == [0.25, 0.75]
+    counts = Counter(t for t, _, _, _ in read_messages(Path(res["bag_path"]), deserialize=False))
+    assert counts[f"{ns}/belief"] >= res["ticks"] - 1
