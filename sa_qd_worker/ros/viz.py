@@ -161,16 +161,13 @@ class VizRecorder:
         frame_id: the base frame (``base_link``).
         stamp_offset_ns: added to every header stamp [ns] (the standard contract's monotonic
             sim time); bag log times stay the episode's own sim time.
-        write_tf: write ``/tf`` and ``/tf_static`` (False: the arm publishes them live and
-            records what it published).
     """
 
     def __init__(self, recorder: Any, arm: Any, scene: Any, *, waypoints: Any = None,
                  human_goal: int | None = None, topics: dict[str, str] | None = None,
-                 frame_id: str = "base_link", stamp_offset_ns: int = 0, write_tf: bool = True) -> None:
+                 frame_id: str = "base_link", stamp_offset_ns: int = 0) -> None:
         self.rec = recorder
         self.offset_ns = int(stamp_offset_ns)
-        self.write_tf = bool(write_tf)
         self.arm = arm
         self.scene = scene
         self.waypoints = None if waypoints is None else np.asarray(waypoints, dtype=np.float64)
@@ -179,16 +176,14 @@ class VizRecorder:
         self.topics = {k: (topics or {}).get(k, name) for k, (name, _, _) in VIZ_TOPICS.items()}
         self.m = _Msgs()
         for key, (_, mtype, latched) in VIZ_TOPICS.items():
-            if write_tf or key not in ("tf", "tf_static"):
-                recorder.add_topic(self.topics[key], mtype, latched=latched)
+            recorder.add_topic(self.topics[key], mtype, latched=latched)
         self._last_belief: tuple[float, ...] | None = None
 
     # --- per episode ----------------------------------------------------------------------
     def start(self, ns: int, belief: Sequence[float] | None = None) -> None:
         """Write ``/tf_static``, ``/robot_description`` and the full marker set at sim time ``ns``."""
         m, stamp = self.m, ns + self.offset_ns
-        if self.write_tf:
-            self.rec.write(self.topics["tf_static"], ns, tf_static_cdr(self.arm, stamp, self.frame_id, m))
+        self.rec.write(self.topics["tf_static"], ns, tf_static_cdr(self.arm, stamp, self.frame_id, m))
         self.rec.write(self.topics["robot_description"], ns,
                        m.cdr(m.String(data=visual_urdf()), VIZ_TOPICS["robot_description"][1]))
         n = self.scene.n_goals
@@ -199,8 +194,7 @@ class VizRecorder:
 
     def tick(self, ns: int) -> None:
         """Write the tick's ``/tf`` (every moving link of the arm) at sim time ``ns``."""
-        if self.write_tf:
-            self.rec.write(self.topics["tf"], ns, tf_cdr(self.arm, ns + self.offset_ns, self.frame_id))
+        self.rec.write(self.topics["tf"], ns, tf_cdr(self.arm, ns + self.offset_ns, self.frame_id))
 
     def belief(self, ns: int, probs: Sequence[float]) -> None:
         """Write the bottles coloured by ``probs``, when it differs from the last one written

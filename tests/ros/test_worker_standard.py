@@ -224,3 +224,36 @@ def test_optional_belief_is_recorded_and_reported(start_worker, start_node):
     assert res["final_belief"] == [0.25, 0.75]
     counts = Counter(t for t, _, _, _ in read_messages(Path(res["bag_path"]), deserialize=False))
     assert counts[f"{ns}/belief"] >= res["ticks"] - 1
+
+
+def test_node_without_sim_time_is_told_to_use_it(ros_group, tmp_path, start_worker):
+    """Sim-time stepping with a node that does not follow /clock: the evaluation fails saying
+    how to start it (use_sim_time, the /clock remap, or --stepping wall-clock)."""
+    from sa_qd_worker.ros.ros_client import WorkerClient
+
+    start_worker("--assist", "external", "--contract", "standard")
+    start_example(ros_group, tmp_path, "/sa_qd/workers/w1", sim_time=False)
+    with WorkerClient(worker_id="w1", discover_timeout_s=30) as client:
+        with pytest.raises(RuntimeError) as err:
+            client.evaluate(SCENARIOS["two_goals"], options={"ready_timeout_s": 5}, timeout_s=240)
+    message = str(err.value)
+    assert "a subscriber of /sa_qd/workers/w1/clock" in message and "use_sim_time:=true" in message, message
+    assert "--stepping wall-clock" in message, message
+
+
+def test_separate_processes_give_the_same_results(ros_group, tmp_path, start_worker):
+    """``--nodes processes`` (the simulated user in its own process, relaying through the arm)
+    evaluates exactly as the default layout."""
+    from sa_qd_worker.ros.ros_client import WorkerClient
+
+    start_worker("--assist", "external", "--contract", "standard", worker_id="inproc")
+    start_worker("--assist", "external", "--contract", "standard", "--nodes", "processes", worker_id="procs")
+    start_example(ros_group, tmp_path, "/sa_qd/workers/inproc", name="inproc")
+    start_example(ros_group, tmp_path, "/sa_qd/workers/procs", name="procs")
+    out = {}
+    for wid in ("inproc", "procs"):
+        with WorkerClient(worker_id=wid, discover_timeout_s=30) as client:
+            out[wid] = client.evaluate(SCENARIOS["obstacle"], options={"tick_timeout_s": 20, "ready_timeout_s": 30},
+                                       timeout_s=240)
+    assert out["inproc"]["ticks"] > 10
+    assert same(out["inproc"]) == same(out["procs"])
