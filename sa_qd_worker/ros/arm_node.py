@@ -17,7 +17,7 @@ Episode protocol: publish ``episode_start`` + ``scene`` (latched), wait for the 
 
 Standard contract (parameter ``contract:=standard``, docs/topics.md "Plugging in your own
 node"): the assistance node sees standard messages only. The arm also publishes the latched
-``goals`` (PoseArray of grasp targets) and ``objects`` (MarkerArray), live ``tf`` /
+``goals`` (PoseArray of grasp targets) and ``objects`` (MarkerArray) instead of ``scene``, live ``tf`` /
 ``tf_static`` (when the ``tf2_msgs`` interfaces are installed), and relays the simulated
 user's twist (``sim_user/cmd_vel``) on ``human/cmd_vel`` (Twist, or TwistStamped with
 ``user_stamped``); it takes the robot command on ``cmd_vel`` (Twist, or TwistStamped with
@@ -163,6 +163,7 @@ class ArmNode(Node):
             from visualization_msgs.msg import MarkerArray
 
             self._tf_cls = _tf_message_type()
+            published = [row for row in published if row[0] != "scene"]  # the node gets standard messages only
             published += [("goals", PoseArray, True), ("objects", MarkerArray, True),
                           ("user_cmd", self._user_cls, False)]
             subscribed = [("robot_cmd", self._robot_cls), ("user_sim", Twist), ("belief", Belief),
@@ -352,8 +353,6 @@ class ArmNode(Node):
         start.lockstep = config.lockstep
         start.advance_rule = config.advance_rule
         self._publish("episode_start", start)
-        self._publish("scene", cv.scene_msg(self._ep.scene, episode=self._episode_id, dt=self._ep.dt,
-                                            ns=self._t0_ns, frame_id=self.frame_id))
         if self.standard:
             from sa_qd_worker.ros.viz import objects_cdr, tf_static_cdr
 
@@ -361,6 +360,9 @@ class ArmNode(Node):
             self._publish_raw("objects", objects_cdr(self._ep.scene, self._t0_ns, self.frame_id))
             if self._live_tf:
                 self._live_tf["tf_static"].publish(tf_static_cdr(self._ep.arm, self._t0_ns, self.frame_id))
+        else:
+            self._publish("scene", cv.scene_msg(self._ep.scene, episode=self._episode_id, dt=self._ep.dt,
+                                                frame_id=self.frame_id))
         if self._viz is not None:
             self._viz.start(self._now_ns)
         self._state = "handshake"

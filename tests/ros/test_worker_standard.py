@@ -257,3 +257,21 @@ def test_separate_processes_give_the_same_results(ros_group, tmp_path, start_wor
                                        timeout_s=240)
     assert out["inproc"]["ticks"] > 10
     assert same(out["inproc"]) == same(out["procs"])
+
+
+def test_faster_timer_is_called_once_per_step(ros_group, tmp_path, start_worker):
+    """A 100 Hz timer at a 40 Hz control rate: rcl skips the missed periods, one command per
+    step, so the results equal the 40 Hz node's."""
+    from sa_qd_worker.ros.ros_client import WorkerClient
+
+    start_worker("--assist", "external", "--contract", "standard", worker_id="at40")
+    start_worker("--assist", "external", "--contract", "standard", worker_id="at100")
+    start_example(ros_group, tmp_path, "/sa_qd/workers/at40", name="at40")
+    start_example(ros_group, tmp_path, "/sa_qd/workers/at100", "-p", "rate_hz:=100.0", name="at100")
+    out = {}
+    for wid in ("at40", "at100"):
+        with WorkerClient(worker_id=wid, discover_timeout_s=30) as client:
+            out[wid] = client.evaluate(SCENARIOS["two_goals"], options={"tick_timeout_s": 20, "ready_timeout_s": 30},
+                                       timeout_s=240)
+    assert out["at40"]["ticks"] > 10
+    assert same(out["at40"]) == same(out["at100"])
