@@ -16,7 +16,12 @@ after one warm-up each. Prints JSON: evaluations/s, ms per tick, the arm's per-t
 (median / p95 [ms], from publishing a tick's observation to holding its inputs, read from
 bags of one extra evaluation each) and whether both gave the same results.
 
-Usage: scripts/bench_standard.py [--n 12] [--json OUT]
+``--wall K``: afterwards, a third worker with ``--stepping wall-clock`` and the example node
+on wall time (its assisting default, ``max_alpha`` 0.7) evaluates each scenario K times;
+prints, per scenario, how many distinct results (all keys but timings) and the range of
+ticks and assessment [s] (wall-clock stepping is not bit-identical: this says how much).
+
+Usage: scripts/bench_standard.py [--n 12] [--wall K] [--json OUT]
 """
 
 from __future__ import annotations
@@ -57,6 +62,8 @@ def _wait_line(log: Path, proc, text: str, timeout_s: float = 90.0) -> None:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--n", type=int, default=12, help="timed evaluations per contract (default 12)")
+    ap.add_argument("--wall", type=int, default=0, metavar="K",
+                    help="also evaluate each scenario K times with --stepping wall-clock (default 0: no)")
     ap.add_argument("--json", help="also write the JSON here")
     args = ap.parse_args(argv)
 
@@ -112,6 +119,8 @@ def main(argv: list[str] | None = None) -> int:
                      "tick_latency_ms": {k: round(v, 3) for k, v in latency[wid].items()}} for wid in nodes},
         }
         out["standard_vs_sa_qd"] = round(out["standard"]["evals_per_s"] / out["sa_qd"]["evals_per_s"], 3)
+        if args.wall:
+            out["wall_clock"] = _wall_clock(group, tmp, args.wall)
         text = json.dumps(out, indent=2)
         print(text)
         if args.json:
@@ -119,6 +128,32 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     finally:
         group.stop()
+
+
+def _wall_clock(group, tmp: Path, k: int) -> list[dict]:
+    """Each scenario ``k`` times through a ``--stepping wall-clock`` worker (see --wall)."""
+    from sa_qd_worker.ros.ros_client import WorkerClient
+
+    wid = "wall"
+    log = tmp / "worker-wall.log"
+    proc = group.python("-m", "sa_qd_master.cli.main", "worker", "--id", wid, "--assist", "external",
+                        "--no-bags", "--contract", "standard", "--stepping", "wall-clock", name="worker-wall",
+                        stdout=log.open("wb"), cwd=str(ROOT))
+    _wait_line(log, proc, '{"event": "ready"')
+    group.python(str(ROOT / "examples/third_party_assist_node.py"), "--ros-args", "-r", f"__ns:=/sa_qd/workers/{wid}",
+                 "-r", "teleop/cmd_vel:=human/cmd_vel", "-r", "assist/cmd_vel:=cmd_vel", name="node-wall",
+                 stdout=(tmp / "node-wall.log").open("wb"))
+    rows = []
+    with WorkerClient(worker_id=wid, discover_timeout_s=30) as client:
+        for i, scenario in enumerate(SCENARIOS):
+            res = [client.evaluate(scenario, options={"ready_timeout_s": 60}, timeout_s=300) for _ in range(k)]
+            keyed = [json.dumps({key: v for key, v in r.items() if key not in ("wall_time", "bag_path", "worker_id")},
+                                sort_keys=True) for r in res]
+            rows.append({"scenario": i, "runs": k, "distinct_results": len(set(keyed)),
+                         "ticks": [min(r["ticks"] for r in res), max(r["ticks"] for r in res)],
+                         "assessment_s": [min(r["assessment"] for r in res), max(r["assessment"] for r in res)],
+                         "outcomes": sorted({r["outcome"] for r in res})})
+    return rows
 
 
 if __name__ == "__main__":
