@@ -1,5 +1,5 @@
 # sa-qd image: Python 3.11, the pinned environment (requirements.lock) installed offline from a
-# wheelhouse, sa_qd_msgs built inside, tini as PID 1, a non-root user.
+# wheelhouse, sa_qd_msgs and tf2_msgs built inside, tini as PID 1, a non-root user.
 #
 #   scripts/docker_check.sh makes the wheelhouse and builds; by hand:
 #   python -m pip wheel -r requirements.lock -w docker/wheelhouse        # on the host, with its pip config
@@ -33,6 +33,14 @@ RUN export AMENT_PREFIX_PATH="$VENV" CMAKE_PREFIX_PATH="$VENV" \
     && cmake --build /tmp/build -j "$(nproc)" >> /tmp/cmake.log \
     && cmake --install /tmp/build >> /tmp/cmake.log \
     || { tail -40 /tmp/cmake.log; exit 1; }
+# ... and tf2_msgs (no wheel; built from its definition, as scripts/setup.sh does).
+COPY interfaces /opt/sa-qd/interfaces
+RUN export AMENT_PREFIX_PATH="$VENV" CMAKE_PREFIX_PATH="$VENV" \
+    && cmake -S /opt/sa-qd/interfaces/tf2_msgs -B /tmp/build-tf2 -DCMAKE_INSTALL_PREFIX="$VENV" \
+       -DPython3_EXECUTABLE="$VENV/bin/python" -DBUILD_TESTING=OFF -DCMAKE_BUILD_TYPE=Release > /tmp/cmake-tf2.log \
+    && cmake --build /tmp/build-tf2 -j "$(nproc)" >> /tmp/cmake-tf2.log \
+    && cmake --install /tmp/build-tf2 >> /tmp/cmake-tf2.log \
+    || { tail -40 /tmp/cmake-tf2.log; exit 1; }
 
 FROM ${BASE}
 ARG DEBIAN_FRONTEND=noninteractive
@@ -52,7 +60,8 @@ COPY examples examples
 # scripts/setup.sh's editable install and "check" step (the service-call check: scripts/docker_check.sh).
 RUN .venv/bin/pip install -q --no-cache-dir --disable-pip-version-check --no-deps --no-build-isolation -e . \
     && cd / && /opt/sa-qd/.venv/bin/python -c 'import rclpy, sa_qd_master, sa_qd_worker, sa_qd_assist; \
-from sa_qd_msgs.srv import EvaluateScenario; from sa_qd_msgs.msg import Scenario, Scene, Belief, EvaluationResult'
+from sa_qd_msgs.srv import EvaluateScenario; from sa_qd_msgs.msg import Scenario, Scene, Belief, EvaluationResult; \
+from tf2_msgs.msg import TFMessage; from visualization_msgs.msg import MarkerArray'
 ENV PATH=/opt/sa-qd/.venv/bin:$PATH \
     PYTHONUNBUFFERED=1 \
     ROS_LOG_DIR=/tmp/ros-log \
