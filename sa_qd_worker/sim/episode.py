@@ -45,8 +45,14 @@ STALL_USER_SPEED: float = 0.005
 #: pushes is a deadlock: the assistance cancels the user's command (belief right or wrong).
 DEADLOCK_SPEED: float = 0.001
 
+#: Without a belief (an external node that publishes none), a time-out counts as
+#: timeout-wrong-goal when the end effector ends within this distance [m] of another goal's
+#: grasp target and nearer to it than to every target of the user's goal.
+WRONG_GOAL_DISTANCE: float = 0.05
+
 #: Outcome classes of an episode (``EpisodeResult.outcome``):
-#: reached; collision; timeout-wrong-goal (the belief ends on another goal);
+#: reached; collision; timeout-wrong-goal (the belief ends on another goal; without a
+#: belief, the end effector ends at another goal: :data:`WRONG_GOAL_DISTANCE`);
 #: timeout-stall (the simulated user stopped commanding: an artefact of the user model,
 #: not a finding); timeout-deadlock (the assistance cancels a user who still pushes);
 #: timeout (still moving when time ran out).
@@ -268,11 +274,21 @@ class Episode:
         if self._belief is not None and self.scenario.n_goals > 1 and \
                 int(np.argmax(self._belief)) != self.scenario.human_goal:
             return "timeout-wrong-goal"
+        if self._belief is None and self.scenario.n_goals > 1 and self._ends_at_other_goal():
+            return "timeout-wrong-goal"
         if self._last_user is not None and float(np.linalg.norm(self._last_user[:3])) < STALL_USER_SPEED:
             return "timeout-stall"
         if self._last_robot is not None and float(np.linalg.norm(self._last_robot[:3])) < DEADLOCK_SPEED:
             return "timeout-deadlock"
         return "timeout"
+
+    def _ends_at_other_goal(self) -> bool:
+        """The end effector is within :data:`WRONG_GOAL_DISTANCE` of a grasp target of a goal
+        other than the user's, and nearer to it than to any target of the user's goal."""
+        pos = np.asarray(self.arm.ee_pose_floats()[0], dtype=np.float64)
+        dist = [float(np.min(np.linalg.norm(g.targets - pos, axis=1))) for g in self.scene.goals]
+        nearest = int(np.argmin(dist))
+        return nearest != self.scenario.human_goal and dist[nearest] <= WRONG_GOAL_DISTANCE
 
     def result(self) -> EpisodeResult:
         """The assessment and measures; call once ``done``."""

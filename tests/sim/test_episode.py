@@ -176,3 +176,42 @@ def test_old_rule_deadlocks_reach_the_goal_with_the_reference_rules(spec):
     for rule in ("reference-near", "reference"):
         res = run_episode(sc, "ho", advance_rule=rule)
         assert res.reached and res.outcome == "reached", rule
+
+
+def _drive_to(ep: Episode, target, belief, gain: float = 2.0) -> None:
+    """Move the end effector towards ``target`` (3,) with a P-controller until the time limit."""
+    import numpy as np
+
+    while not ep.done:
+        obs = ep.observe()
+        v = np.clip(gain * (np.asarray(target) - obs.ee_pos), -0.05, 0.05)
+        user = np.array([0.03, 0.0, 0.0, 0.0, 0.0, 0.0])  # a user still pushing
+        ep.advance(np.concatenate([v, np.zeros(3)]), belief=belief, user_twist=user)
+
+
+@pytest.mark.parametrize("belief, expected", [
+    (None, "timeout-wrong-goal"),          # no belief (an external node without one): where the arm ends
+    ([0.9, 0.1], "timeout-deadlock"),      # a belief on the user's goal: the belief decides
+    ([0.1, 0.9], "timeout-wrong-goal"),
+])
+def test_time_out_at_another_goal_without_a_belief_is_wrong_goal(belief, expected):
+    """An assistance that holds the arm at the other goal's grasp point until the time limit."""
+    from sa_qd_worker.sim.episode import WRONG_GOAL_DISTANCE, shared_arm
+
+    sc = _sc([[0.02, 0.15], [0.23, 0.15]], human_goal=0)
+    ep = Episode(sc, arm=shared_arm(), rate_hz=40)
+    other = ep.scene.goals[1].targets[0] + [-0.015, 0.0, 0.0]  # 1.5 cm short: never "reached"
+    _drive_to(ep, other, belief)
+    res = ep.result()
+    assert not res.reached and res.outcome == expected
+    assert WRONG_GOAL_DISTANCE == 0.05
+
+
+def test_time_out_between_goals_without_a_belief_is_not_wrong_goal():
+    from sa_qd_worker.sim.episode import shared_arm
+
+    sc = _sc([[0.02, 0.15], [0.23, 0.15]], human_goal=0)
+    ep = Episode(sc, arm=shared_arm(), rate_hz=40)
+    start = ep.observe().ee_pos.copy()
+    _drive_to(ep, start, None)  # stays at the start, far from both goals
+    assert ep.result().outcome == "timeout-deadlock"
