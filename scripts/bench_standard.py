@@ -36,15 +36,10 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "scripts"))
 
-SCENARIOS = [
-    {"goals": [[0.05, 0.1], [0.2, 0.15]], "human_goal": 0, "disturbances": [0.01, -0.02, 0.03, 0.0, 0.01],
-     "obstacle": None},
-    {"goals": [[0.0, 0.2], [0.125, 0.1], [0.25, 0.05]], "human_goal": 2,
-     "disturbances": [-0.05, 0.05, -0.05, 0.05, -0.05], "obstacle": None},
-    {"goals": [[0.15, 0.15]], "human_goal": 0, "disturbances": [0.0, 0.02, 0.0, -0.02, 0.0],
-     "obstacle": {"x": 0.13, "y": 0.02, "radius": 0.04}},
-]
+from bench_ros import SCENARIOS  # noqa: E402  (the same three scenarios as bench_ros.py)
+
 IGNORED = ("wall_time", "bag_path", "worker_id", "final_belief", "outcome")
 
 

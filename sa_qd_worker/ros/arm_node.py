@@ -413,14 +413,19 @@ class ArmNode(Node):
         obs = self._ep.observe()
         self._now_ns = ns = cv.tick_ns(obs.tick, self._ep.dt)
         self._publish_clock(ns)
-        if self.joint_names:
-            msg = cv.joint_state_msg(self.joint_names, obs.q, obs.qd, ns, self.frame_id)
-            bag = None if self._rec is None else joint_state_cdr(self.joint_names, obs.q, obs.qd, ns, self.frame_id)
-            self._publish("joint_states", msg, bag)
+        self._publish_joint_states(obs, ns)
         if self._viz is not None:
             self._viz.tick(ns)
         self._publish("ee_pose", cv.pose_msg(obs.ee_pos, obs.ee_quat, ns, self.frame_id))
         self._t_progress = self._t_published = time.monotonic()
+
+    def _publish_joint_states(self, obs: Any, stamp_ns: int) -> None:
+        """``joint_states`` of observation ``obs`` stamped ``stamp_ns`` (bag: rosbags' CDR)."""
+        if not self.joint_names:
+            return
+        msg = cv.joint_state_msg(self.joint_names, obs.q, obs.qd, stamp_ns, self.frame_id)
+        bag = None if self._rec is None else joint_state_cdr(self.joint_names, obs.q, obs.qd, stamp_ns, self.frame_id)
+        self._publish("joint_states", msg, bag)
 
     def _publish_standard_observation(self) -> None:
         """Tick k at sim time t0 + k * period: joint_states, tf, ee_pose (and, in wall-clock
@@ -431,10 +436,7 @@ class ArmNode(Node):
         stamp = self._t0_ns + rel
         if not self._cfg.lockstep:
             self._publish_clock(stamp)
-        if self.joint_names:
-            msg = cv.joint_state_msg(self.joint_names, obs.q, obs.qd, stamp, self.frame_id)
-            bag = None if self._rec is None else joint_state_cdr(self.joint_names, obs.q, obs.qd, stamp, self.frame_id)
-            self._publish("joint_states", msg, bag)
+        self._publish_joint_states(obs, stamp)
         if self._viz is not None:
             self._viz.tick(rel)
         if self._live_tf:

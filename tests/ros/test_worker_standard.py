@@ -36,6 +36,18 @@ def same(res: dict) -> dict:
     return {k: v for k, v in res.items() if k not in IGNORED}
 
 
+def evaluate_on(worker_ids: tuple[str, ...], scenario: dict) -> dict[str, dict]:
+    """The result of ``scenario`` on each worker, one after the other."""
+    from sa_qd_worker.ros.ros_client import WorkerClient
+
+    out = {}
+    for wid in worker_ids:
+        with WorkerClient(worker_id=wid, discover_timeout_s=30) as client:
+            out[wid] = client.evaluate(scenario, options={"tick_timeout_s": 20, "ready_timeout_s": 30},
+                                       timeout_s=240)
+    return out
+
+
 def custom_data(bag: str) -> dict:
     meta = yaml.safe_load((Path(bag) / "metadata.yaml").read_text())
     return meta["rosbag2_bagfile_information"]["custom_data"]
@@ -115,7 +127,6 @@ def latched(ns: str, timeout_s: float = 20.0) -> dict:
 def test_stamped_topics_give_the_same_results(ros_group, tmp_path, start_worker):
     """TwistStamped in and out (``--user-stamped --robot-stamped``; the node's
     ``user_stamped``/``cmd_stamped``) evaluates exactly as Twist does."""
-    from sa_qd_worker.ros.ros_client import WorkerClient
 
     start_worker("--assist", "external", "--contract", "standard", worker_id="plain")
     start_worker("--assist", "external", "--contract", "standard", "--user-stamped", "--robot-stamped",
@@ -123,11 +134,7 @@ def test_stamped_topics_give_the_same_results(ros_group, tmp_path, start_worker)
     start_example(ros_group, tmp_path, "/sa_qd/workers/plain", name="plain")
     start_example(ros_group, tmp_path, "/sa_qd/workers/stamped", "-p", "user_stamped:=true", "-p",
                   "cmd_stamped:=true", name="stamped")
-    out = {}
-    for wid in ("plain", "stamped"):
-        with WorkerClient(worker_id=wid, discover_timeout_s=30) as client:
-            out[wid] = client.evaluate(SCENARIOS["three_goals"], options={"tick_timeout_s": 20, "ready_timeout_s": 30},
-                                       timeout_s=240)
+    out = evaluate_on(("plain", "stamped"), SCENARIOS["three_goals"])
     assert out["plain"]["ticks"] > 10
     assert same(out["plain"]) == same(out["stamped"])
 
@@ -244,17 +251,12 @@ def test_node_without_sim_time_is_told_to_use_it(ros_group, tmp_path, start_work
 def test_separate_processes_give_the_same_results(ros_group, tmp_path, start_worker):
     """``--nodes processes`` (the simulated user in its own process, relaying through the arm)
     evaluates exactly as the default layout."""
-    from sa_qd_worker.ros.ros_client import WorkerClient
 
     start_worker("--assist", "external", "--contract", "standard", worker_id="inproc")
     start_worker("--assist", "external", "--contract", "standard", "--nodes", "processes", worker_id="procs")
     start_example(ros_group, tmp_path, "/sa_qd/workers/inproc", name="inproc")
     start_example(ros_group, tmp_path, "/sa_qd/workers/procs", name="procs")
-    out = {}
-    for wid in ("inproc", "procs"):
-        with WorkerClient(worker_id=wid, discover_timeout_s=30) as client:
-            out[wid] = client.evaluate(SCENARIOS["obstacle"], options={"tick_timeout_s": 20, "ready_timeout_s": 30},
-                                       timeout_s=240)
+    out = evaluate_on(("inproc", "procs"), SCENARIOS["obstacle"])
     assert out["inproc"]["ticks"] > 10
     assert same(out["inproc"]) == same(out["procs"])
 
@@ -262,16 +264,11 @@ def test_separate_processes_give_the_same_results(ros_group, tmp_path, start_wor
 def test_faster_timer_is_called_once_per_step(ros_group, tmp_path, start_worker):
     """A 100 Hz timer at a 40 Hz control rate: rcl skips the missed periods, one command per
     step, so the results equal the 40 Hz node's."""
-    from sa_qd_worker.ros.ros_client import WorkerClient
 
     start_worker("--assist", "external", "--contract", "standard", worker_id="at40")
     start_worker("--assist", "external", "--contract", "standard", worker_id="at100")
     start_example(ros_group, tmp_path, "/sa_qd/workers/at40", name="at40")
     start_example(ros_group, tmp_path, "/sa_qd/workers/at100", "-p", "rate_hz:=100.0", name="at100")
-    out = {}
-    for wid in ("at40", "at100"):
-        with WorkerClient(worker_id=wid, discover_timeout_s=30) as client:
-            out[wid] = client.evaluate(SCENARIOS["two_goals"], options={"tick_timeout_s": 20, "ready_timeout_s": 30},
-                                       timeout_s=240)
+    out = evaluate_on(("at40", "at100"), SCENARIOS["two_goals"])
     assert out["at40"]["ticks"] > 10
     assert same(out["at40"]) == same(out["at100"])
