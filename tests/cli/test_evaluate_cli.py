@@ -32,6 +32,39 @@ def test_evaluate_prints_result_and_writes_trace_and_plot(tmp_path):
     assert plot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
+#: The paper's checks with ``sa-qd evaluate``'s defaults (simulated user's default advance rule,
+#: default rate, kinematic arm) on the committed example files: (file, policy, outcome).
+PAPER_CHECKS = [
+    # goal straight behind the sphere, in line with the start, optimal user (a 5.5 cm sphere:
+    # see docs/results.md for the study's 7 cm one): timid blending collides, HO reaches
+    ("obstacle-in-line-collision.json", "blend-timid", "collision"),
+    ("obstacle-in-line-collision.json", "ho", "reached"),
+    # an off-line study layout (7 cm sphere), nearly optimal user: the same contrast
+    ("obstacle-blend-collision.json", "blend-timid", "collision"),
+    ("obstacle-blend-collision.json", "ho", "reached"),
+    # the noisy-user wrong-goal time-out, and the column formation (HO times out on the
+    # wrong goal, ho-nolinear reaches)
+    ("noisy.json", "ho", "timeout-wrong-goal"),
+    ("column.json", "ho", "timeout-wrong-goal"),
+    ("column.json", "ho-nolinear", "reached"),
+]
+
+
+@pytest.mark.parametrize("name, policy, outcome", PAPER_CHECKS,
+                         ids=[f"{n.removesuffix('.json')}-{p}" for n, p, _ in PAPER_CHECKS])
+def test_evaluate_with_the_defaults_reproduces_the_papers_checks(name, policy, outcome):
+    out = _run(str(ROOT / "examples/scenarios" / name), "--policy", policy)
+    assert out.returncode == 0, out.stderr
+    res = json.loads(out.stdout)
+    assert res["outcome"] == outcome, res
+    assert res["collided"] == (outcome == "collision")
+    assert res["reached"] == (outcome == "reached")
+    if outcome.startswith("timeout"):
+        assert res["assessment"] == 10.0  # the main experiment's limit
+    if outcome == "collision":
+        assert res["measures"]["collision"] == 1.0 and res["assessment"] == 15.0
+
+
 BAD = {
     "goal-out-of-range": ({"goals": [[0.31, 0.1], [0.1, 0.1]], "human_goal": 0,
                            "disturbances": [0] * 5, "obstacle": None}, "goals[0][0]"),
