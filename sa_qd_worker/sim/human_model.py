@@ -31,9 +31,9 @@ reference: its user creeps up to each waypoint when nothing pushes the end effec
 in depth (the proportional command decays as ``exp(-2 t)`` and it waits for 0.5 mm), so under
 direct teleoperation, e.g. blending below confidence 0.4, it times out on its own: measured
 (``scripts/outcome_classes.py``, 300 random 2-goal scenarios, seed 0) ``blend-timid`` reaches
-55 / times out without a wrong-goal belief 135 with ``"reference"``, 233 / 0 with
-``"reference-near"``; with ``ho`` 235 / 0 and 264 / 0, and no deadlock with either (the old
-``"proximity"`` rule: 42). The authors' code only ran blending with one goal, where its
+79 / times out without a wrong-goal belief 122 (23 of them stalls) with ``"reference"``,
+298 / 1 with ``"reference-near"``; with ``ho`` 235 / 0 and 264 / 0, and no deadlock with
+either (the old ``"proximity"`` rule: 42; docs/results.md has every row). The authors' code only ran blending with one goal, where its
 confidence is 1 and the robot always pushes.
 
 ``"reference"``: exactly the rule of the authors' own code (icaros-usc/dsas,
