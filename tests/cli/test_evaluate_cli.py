@@ -45,6 +45,7 @@ PAPER_CHECKS = [
     # the noisy-user wrong-goal time-out, and the column formation (HO times out on the
     # wrong goal, ho-nolinear reaches)
     ("noisy.json", "ho", "timeout-wrong-goal"),
+    ("noisy-straight.json", "ho", "reached"),  # the same goals, an optimal user: the noise did it
     ("column.json", "ho", "timeout-wrong-goal"),
     ("column.json", "ho-nolinear", "reached"),
 ]
