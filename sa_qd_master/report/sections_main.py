@@ -89,7 +89,7 @@ def section_table(ctx: ReportContext) -> None:
                 cells_json.append({"space": label, "algorithm": alg, "policy": policy, "trials": len(rs),
                                    "coverage": [m["coverage"] for m in ms],
                                    "qd_score": [m["qd_score"] for m in ms],
-                                   "run_dirs": [str(r.path) for r in rs]})
+                                   "run_dirs": [shown(r.path) for r in rs]})
             else:
                 cell = "not run"
             paper = PAPER_TABLE.get((alg, label)) if policy == "ho" else None

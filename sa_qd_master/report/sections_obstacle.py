@@ -6,7 +6,7 @@ import numpy as np
 
 from sa_qd_master.report.context import ReportContext
 from sa_qd_master.report.discovery import Run, time_limit
-from sa_qd_master.report.document import fmt_f
+from sa_qd_master.report.document import fmt_f, shown
 from sa_qd_master.report.paper import PAPER_OBSTACLE, PAPER_OBSTACLE_BUDGET, alg_title
 from sa_qd_master.report.statistics import LOW_VARIATION_M, obstacle_stats
 
@@ -43,7 +43,7 @@ def section_obstacle(ctx: ReportContext) -> None:
                      f"{100 * mean['collision_share']:.1f}%", fmt_f(mean["mean_time_free"]) + " s",
                      f"{mean['timeouts_free']:.0f}", f"{mean['collisions_low_variation']:.0f}",
                      f"{paper['coverage']:.0f}% / {paper['mean_time']:.2f} s" if paper else "not in the paper"])
-        ctx.data["obstacle"].append({"policy": policy, "algorithm": alg, "runs": [str(r.path) for r in rs],
+        ctx.data["obstacle"].append({"policy": policy, "algorithm": alg, "runs": [shown(r.path) for r in rs],
                                       "stats": stats})
     d.table(["policy", "algorithm", "runs", "coverage",
              "coverage per layer (no collision / collision)", "elites", "colliding elites",

@@ -74,7 +74,7 @@ def section_timeouts(ctx: ReportContext) -> None:
             match += bool(rep.matches_log)
         rows.append([r.name, f"{len(at_limit)} of {len(el)}", str(len(ids)),
                      *[str(counts[o]) for o in OUTCOMES], f"{match} of {len(ids)}"])
-        ctx.data["timeouts"].append({"run": str(r.path), "at_limit": len(at_limit), "rerun": len(ids),
+        ctx.data["timeouts"].append({"run": shown(r.path), "at_limit": len(at_limit), "rerun": len(ids),
                                       "outcomes": counts, "matches_log": match})
     d.table(["archive", "elites at the time limit" + " (no collision, obstacle)", "re-run", *OUTCOMES,
              "re-run time = logged time"], rows)
@@ -128,7 +128,7 @@ def _replay_block(ctx: ReportContext, tag: str, title: str, rule: str, runs: Seq
         _describe(ctx, tag, rep, f"picked from the {found.tier}, after {found.tried} re-run(s)")
         if extra is not None:
             extra(rep)
-        ctx.data.setdefault("replays", {})[tag] = {"run": str(rep.run.path), "eval_id": rep.eval_id,
+        ctx.data.setdefault("replays", {})[tag] = {"run": shown(rep.run.path), "eval_id": rep.eval_id,
                                                    "outcome": rep.result.outcome,
                                                    "assessment": rep.result.assessment}
         return
