@@ -69,7 +69,7 @@ ALGORITHMS = registry.ALGORITHM_NAMES
 POLICIES = (*POLICY_NAMES, "external")
 SIMS = ("kinematic", "dynamic")
 RANKERS = ("imp", "2imp", "obj", "2obj", "rd", "2rd")
-RESTARTS = ("bipop", "ipop")
+RESTARTS = ("bipop", "ipop", "reference")
 
 
 #: Bounds of [dispatch]: a worker's service queue holds 1000 requests; a day per request at most.
@@ -170,7 +170,7 @@ class CMAESSettings(_Section):
     sigma0: float = _f(0.05, "float", "initial step size [m]")
     stds_goals: float = _f(1.0, "float", "CMA_stds of environment coordinates")
     stds_disturbances: float = _f(0.5, "float", "CMA_stds of disturbances")
-    restarts: str = _f("bipop", "str", "bipop | ipop")
+    restarts: str = _f("bipop", "str", "bipop | ipop | reference (the authors' code)")
     max_resamples: int = _f(1000, "int", "rejection-sampling attempts per solution")
 
     def __post_init__(self) -> None:

@@ -23,6 +23,15 @@ Decisions:
   ends when ``es.stop()`` is true. ``restarts="ipop"`` doubles lambda at every restart.
   Each run starts at a uniformly random x0 in the box (pycma's advice for restarts).
   U1, U2 and x0 come from the search's own RNG.
+- ``restarts="reference"``: the authors' own CMA-ES (icaros-usc/dsas,
+  ``simple_environment/search/algorithms.py``, ``CMA_ES_Algorithm``), which differs from
+  the paper's text: the first run starts at the centre of the box, every restart from the
+  best solution found so far (the first evaluation with the highest objective: a strict
+  ``>`` in evaluation order), lambda doubles at every restart, and a run ends only by the
+  reference's three rules, checked after each generation: flat parent fitness (the best
+  and the mu-th best objective of the generation, mu = lambda // 2, within 1e-12),
+  condition number of C above 1e14, or sigma * sqrt(largest eigenvalue of C) below 1e-11
+  (pycma's own ``stop()`` is not consulted).
 - Bounds: each sampled solution outside the box is replaced by a fresh ``es.ask(1)``
   sample until it is inside (pycma's own rejection scheme in ``ask_and_eval``), up to
   ``max_resamples`` draws, then clipped with a warning.
@@ -68,7 +77,7 @@ class CMAES(SearchBase):
         popsize: Initial population lambda (>= 2).
         sigma0: Initial step size [m] (> 0).
         stds_goals, stds_disturbances: pycma ``CMA_stds`` per coordinate kind (> 0).
-        restarts: "bipop" or "ipop".
+        restarts: "bipop", "ipop" or "reference" (see the module doc).
         max_resamples: Rejection-sampling draws per solution before clipping.
 
     Raises:
@@ -88,8 +97,8 @@ class CMAES(SearchBase):
             raise ValueError(
                 f"stds_goals, stds_disturbances: expected > 0, got {stds_goals}, {stds_disturbances}"
             )
-        if restarts not in ("bipop", "ipop"):
-            raise ValueError(f"restarts: expected 'bipop' or 'ipop', got {restarts!r}")
+        if restarts not in ("bipop", "ipop", "reference"):
+            raise ValueError(f"restarts: expected 'bipop', 'ipop' or 'reference', got {restarts!r}")
         if max_resamples < 1:
             raise ValueError(f"max_resamples: expected >= 1, got {max_resamples}")
         super().__init__(space=space, budget=budget, seed=seed)
@@ -114,6 +123,9 @@ class CMAES(SearchBase):
         #: One dict per finished run: run, regime, popsize, sigma0, evaluations, stop.
         self.runs: list[dict[str, Any]] = []
         self._run_info: dict[str, Any] = {}
+        #: restarts="reference": the best (params, objective) so far, first found on ties.
+        self._first_best: tuple[np.ndarray, float] | None = None
+        self._last_f: list[float] | None = None
         # Current generation.
         self._gen_X: list[np.ndarray] | None = None
         self._gen_first_id = 0
@@ -124,7 +136,14 @@ class CMAES(SearchBase):
 
     def _start_run(self) -> None:
         popsize, sigma, maxiter = self.popsize0, self.sigma0, None
-        if self.restarts == "ipop":
+        x0: np.ndarray | None = None
+        if self.restarts == "reference":
+            popsize = self.popsize0 * 2**self._irun
+            self._regime = "large" if self._irun else "small"
+            enc = self.space.encoding
+            x0 = (self._first_best[0].copy() if self._first_best is not None
+                  else (np.asarray(enc.lower, float) + np.asarray(enc.upper, float)) / 2)
+        elif self.restarts == "ipop":
             popsize = self.popsize0 * 2**self._irun
             self._regime = "large" if self._irun else "small"
         elif self._irun == 0:
@@ -140,7 +159,8 @@ class CMAES(SearchBase):
             self._regime = "large"
             popsize = self.popsize0 * 2 ** (self._irun - self._runs_with_small)
             maxiter = self._maxiter0
-        x0 = self._uniform(self._rng)
+        if x0 is None:
+            x0 = self._uniform(self._rng)
         opts: dict[str, Any] = {
             "popsize": popsize,
             "CMA_stds": list(self.stds),
@@ -163,10 +183,26 @@ class CMAES(SearchBase):
         assert self._es is not None
         (self._small_evals if self._regime == "small" else self._large_evals).append(
             self._run_evals)
-        self.runs.append({**self._run_info, "evaluations": self._run_evals,
-                          "stop": {k: v for k, v in self._es.stop().items()}})
+        stop = (self._reference_stop() if self.restarts == "reference"
+                else {k: v for k, v in self._es.stop().items()})
+        self.runs.append({**self._run_info, "evaluations": self._run_evals, "stop": stop})
         self._irun += 1
         self._es = None
+
+    def _reference_stop(self) -> dict[str, Any]:
+        """The reference's stop rules that hold after the last generation (empty: go on)."""
+        assert self._es is not None and self._last_f is not None
+        es, f = self._es, sorted(self._last_f, reverse=True)
+        mu = max(1, len(f) // 2)
+        eig = np.asarray(es.D, float) ** 2  # eigenvalues of C (pycma's D = their roots)
+        out: dict[str, Any] = {}
+        if abs(f[0] - f[mu - 1]) < 1e-12:
+            out["flat_parent_fitness"] = f[0]
+        if eig.max() > 1e14 * eig.min():
+            out["condition_number"] = float(eig.max() / eig.min())
+        if es.sigma * np.sqrt(eig.max()) < 1e-11:
+            out["small_area"] = float(es.sigma * np.sqrt(eig.max()))
+        return out
 
     @property
     def es(self) -> cma.CMAEvolutionStrategy | None:
@@ -220,11 +256,19 @@ class CMAES(SearchBase):
         if len(self._gen_f) < len(self._gen_X):
             return
         X = self._gen_X
+        f = [self._gen_f[i] for i in range(len(X))]
         # pycma minimises; the objective (time to completion) is maximised.
-        self._es.tell(X, [-self._gen_f[i] for i in range(len(X))])
+        self._es.tell(X, [-v for v in f])
         self._run_evals += len(X)
         self._gen_X = None
-        if self._es.stop():
+        if self.restarts == "reference":
+            for x, v in zip(X, f):  # slot order = evaluation-id order
+                if self._first_best is None or v > self._first_best[1]:
+                    self._first_best = (np.asarray(x, float).copy(), float(v))
+            self._last_f = f
+            if self._reference_stop():
+                self._end_run()
+        elif self._es.stop():
             self._end_run()
 
     @property

@@ -245,6 +245,45 @@ def test_cma_es_ipop_doubles():
     assert [r["popsize"] for r in s.runs] == [12 * 2**k for k in range(len(s.runs))]
 
 
+def test_cma_es_reference_restarts_from_the_first_best_and_doubles():
+    """restarts="reference" (the authors' CMA_ES_Algorithm): first mean at the box centre,
+    each restart from the first evaluation with the highest objective, lambda doubling,
+    a run ended by flat parent fitness."""
+    space = make_space("distance-variation")
+    enc = space.encoding
+    s = CMAES(space=space, budget=12 + 24 + 48 + 96, seed=0, restarts="reference")
+    starts, told = [], []
+    while not s.done():
+        batch = s.ask(10_000)
+        if s.es is not None and (not starts or starts[-1][0] is not s.es):
+            starts.append((s.es, np.asarray(s.es.x0).copy()))
+        for i, p in batch:
+            # flat parents in every generation: 7 of the first 12 take 11 s (the top 6 tie),
+            # everything else 10 s
+            v = 11.0 if len(told) < 12 and len(told) % 2 == 1 else 10.0
+            v = 11.0 if len(told) == 0 else v
+            told.append((i, np.asarray(p).copy(), v))
+            s.tell(i, v, toy(p, 2)[1])
+    assert [r["popsize"] for r in s.runs] == [12, 24, 48, 96]
+    assert all("flat_parent_fitness" in r["stop"] for r in s.runs)
+    np.testing.assert_allclose(starts[0][1], (enc.lower + enc.upper) / 2)
+    first_best = next(p for _, p, v in told if v == 11.0)  # strict ">": later ties never replace it
+    for _, x0 in starts[1:]:
+        np.testing.assert_array_equal(x0, first_best)
+
+
+def test_cma_es_reference_runs_on_while_parents_differ():
+    # Distinct objectives: the parents' fitness is never flat, so the first run goes on.
+    s = CMAES(space=make_space("distance-variation"), budget=600, seed=0, restarts="reference")
+    drive(s)
+    assert s.restart_count == 0 and s.es is not None and s.es.popsize == 12
+
+
+def test_cma_es_rejects_unknown_restart_rule():
+    with pytest.raises(ValueError, match="restarts"):
+        CMAES(space=make_space("distance-variation"), budget=10, seed=0, restarts="random")
+
+
 def test_cma_mae_uses_result_archive():
     s = build("cma-mae", budget=120, seed=0)
     drive(s)
