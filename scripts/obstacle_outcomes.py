@@ -2,10 +2,15 @@
 """Outcome classes of the obstacle study's policies on random layouts (and the in-line case).
 
 Usage: python scripts/obstacle_outcomes.py [--n 100] [--seed 0] [--policies P ...]
+                                          [--near-line [--radius R]]
 
 Layouts: the study's geometry (sa_qd_master.search.spaces.OBSTACLE_*), goal x and obstacle x
 uniform in [0, 0.25], disturbances uniform in [-0.05, 0.05], from numpy default_rng(seed);
 plus the goal straight behind the sphere, in line with the start, with an optimal user.
+
+``--near-line``: instead, the optimal user with the goal, or the sphere, moved sideways off
+the line through the start by -3 .. +3 cm in 2.5 mm steps (48 layouts; sphere radius
+``--radius``, default the study's), each policy's outcome counts.
 """
 
 from __future__ import annotations
@@ -38,8 +43,21 @@ def main() -> None:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--policies", nargs="+", default=["ho", "blend-timid", "blend-aggressive", "ho-wrap",
                                                      "blend-timid-paper", "blend-timid-direct"])
+    p.add_argument("--near-line", action="store_true")
+    p.add_argument("--radius", type=float, default=spaces.OBSTACLE_RADIUS)
     args = p.parse_args()
     x = frame.MID_X
+    if args.near_line:
+        offsets = [k * 0.0025 for k in range(-12, 13) if k]
+        near = [Scenario(goals=((x + (d if moved == "goal" else 0.0), spaces.OBSTACLE_GOAL_Y),),
+                         human_goal=0, disturbances=(0.0,) * 5,
+                         obstacle=Obstacle(x=x + (d if moved == "sphere" else 0.0),
+                                           y=spaces.OBSTACLE_Y, radius=args.radius))
+                for moved in ("goal", "sphere") for d in offsets]
+        for pol in args.policies:
+            counts = collections.Counter(run_episode(s, pol).outcome for s in near)
+            print(f"{pol:20s} {len(near)} near-line layouts (r {args.radius}): {dict(counts)}")
+        return
     behind = Scenario(goals=((x, spaces.OBSTACLE_GOAL_Y),), human_goal=0, disturbances=(0.0,) * 5,
                       obstacle=Obstacle(x=x, y=spaces.OBSTACLE_Y, radius=spaces.OBSTACLE_RADIUS))
     scs = layouts(args.n, args.seed)
