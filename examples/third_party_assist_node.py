@@ -16,7 +16,9 @@ Topics (relative; remap them to your robot's):
     assist/cmd_vel  geometry_msgs/Twist (TwistStamped with cmd_stamped:=true)    the robot's command
 
 Parameters: rate_hz (40), gain (1.0 1/s), max_speed (0.1 m/s), near (0.03 m), far (0.2 m),
-max_alpha (0.7), user_stamped (false), cmd_stamped (false); and ROS's use_sim_time.
+max_alpha (0.7), user_stamped (false), cmd_stamped (false), trigger ("timer": publish from a
+timer at rate_hz; "user": publish from the user-twist callback instead, as many teleop
+nodes do); and ROS's use_sim_time.
 
     python3 third_party_assist_node.py --ros-args -p use_sim_time:=true -r __ns:=/robot \\
         -r teleop/cmd_vel:=joy_teleop/cmd_vel -r assist/cmd_vel:=arm/cmd_vel
@@ -44,6 +46,9 @@ class NearestGoalBlend(Node):
         self.max_alpha = self.declare_parameter("max_alpha", 0.7).value
         self.user_stamped = self.declare_parameter("user_stamped", False).value
         self.cmd_stamped = self.declare_parameter("cmd_stamped", False).value
+        self.trigger = self.declare_parameter("trigger", "timer").value
+        if self.trigger not in ("timer", "user"):
+            raise ValueError(f"trigger: expected 'timer' or 'user', got {self.trigger!r}")
         self.user = None
         self.ee = None
         self.targets = []
@@ -51,10 +56,13 @@ class NearestGoalBlend(Node):
         self.create_subscription(TwistStamped if self.user_stamped else Twist, "teleop/cmd_vel", self.on_user, 10)
         self.create_subscription(PoseStamped, "ee_pose", self.on_pose, 10)
         self.create_subscription(PoseArray, "goals", self.on_goals, LATCHED)
-        self.create_timer(1.0 / self.rate_hz, self.on_timer)
+        if self.trigger == "timer":
+            self.create_timer(1.0 / self.rate_hz, self.on_timer)
 
     def on_user(self, msg):
         self.user = msg.twist if self.user_stamped else msg
+        if self.trigger == "user":
+            self.on_timer()
 
     def on_pose(self, msg):
         self.ee = msg.pose.position
