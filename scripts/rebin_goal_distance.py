@@ -70,7 +70,7 @@ def main(argv: list[str] | None = None) -> int:
             print(f"error: {path}: not a 3-goal run", file=sys.stderr)
             return 2
         nearest = np.array([min(np.linalg.norm(g[h] - g[k]) for k in range(3) if k != h)
-                            for g, h in zip(goals, human)])
+                            for g, h in zip(goals, human, strict=True)])
         if not np.allclose(nearest, logged):
             print(f"error: {path}: logged goal_distance is not the human-nearest distance", file=sys.stderr)
             return 2

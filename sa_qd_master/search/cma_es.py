@@ -262,7 +262,7 @@ class CMAES(SearchBase):
         self._run_evals += len(X)
         self._gen_X = None
         if self.restarts == "reference":
-            for x, v in zip(X, f):  # slot order = evaluation-id order
+            for x, v in zip(X, f, strict=True):  # slot order = evaluation-id order
                 if self._first_best is None or v > self._first_best[1]:
                     self._first_best = (np.asarray(x, float).copy(), float(v))
             self._last_f = f

@@ -33,8 +33,8 @@ direct teleoperation, e.g. blending below confidence 0.4, it times out on its ow
 (``scripts/outcome_classes.py``, 300 random 2-goal scenarios, seed 0) ``blend-timid`` reaches
 79 / times out without a wrong-goal belief 122 (23 of them stalls) with ``"reference"``,
 298 / 1 with ``"reference-near"``; with ``ho`` 235 / 0 and 264 / 0, and no deadlock with
-either (the old ``"proximity"`` rule: 42; docs/results.md has every row). The authors' code only ran blending with one goal, where its
-confidence is 1 and the robot always pushes.
+either (the old ``"proximity"`` rule: 42; docs/results.md has every row). The authors'
+code only ran blending with one goal, where its confidence is 1 and the robot always pushes.
 
 ``"reference"``: exactly the rule of the authors' own code (icaros-usc/dsas,
 ``ada_assistance_policy/AdaHandler.py``, the simulated-user branch of
