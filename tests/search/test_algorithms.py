@@ -279,6 +279,25 @@ def test_cma_es_reference_runs_on_while_parents_differ():
     assert s.restart_count == 0 and s.es is not None and s.es.popsize == 12
 
 
+def test_cma_es_reference_round_trip_continues_identically():
+    """A checkpoint taken between restarts of the reference rule resumes identically."""
+    def objective(p):
+        return round(toy(p, 2)[0])  # coarse: flat parents -> restarts
+
+    a = CMAES(space=make_space("distance-variation"), budget=3000, seed=2, restarts="reference")
+    while a.restart_count < 2:
+        for i, p in a.ask(10_000):
+            a.tell(i, objective(p), toy(p, 2)[1])
+    b = pickle.loads(pickle.dumps(a))
+    for s in (a, b):
+        while not s.done():
+            for i, p in s.ask(10_000):
+                s.tell(i, objective(p), toy(p, 2)[1])
+    assert a.restart_count > 2
+    assert [r["popsize"] for r in a.runs] == [r["popsize"] for r in b.runs]
+    assert archive_rows(a.archive) == archive_rows(b.archive)
+
+
 def test_cma_es_rejects_unknown_restart_rule():
     with pytest.raises(ValueError, match="restarts"):
         CMAES(space=make_space("distance-variation"), budget=10, seed=0, restarts="random")
