@@ -37,6 +37,16 @@ def layouts(n: int, seed: int) -> list[Scenario]:
     return out
 
 
+def in_line(goal_dx: float = 0.0, sphere_dx: float = 0.0,
+            radius: float = spaces.OBSTACLE_RADIUS) -> Scenario:
+    """The optimal user, goal and sphere on the line through the start, each moved sideways
+    by its ``*_dx`` [m]."""
+    x = frame.MID_X
+    return Scenario(goals=((x + goal_dx, spaces.OBSTACLE_GOAL_Y),), human_goal=0,
+                    disturbances=(0.0,) * 5,
+                    obstacle=Obstacle(x=x + sphere_dx, y=spaces.OBSTACLE_Y, radius=radius))
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--n", type=int, default=100)
@@ -46,20 +56,15 @@ def main() -> None:
     p.add_argument("--near-line", action="store_true")
     p.add_argument("--radius", type=float, default=spaces.OBSTACLE_RADIUS)
     args = p.parse_args()
-    x = frame.MID_X
     if args.near_line:
         offsets = [k * 0.0025 for k in range(-12, 13) if k]
-        near = [Scenario(goals=((x + (d if moved == "goal" else 0.0), spaces.OBSTACLE_GOAL_Y),),
-                         human_goal=0, disturbances=(0.0,) * 5,
-                         obstacle=Obstacle(x=x + (d if moved == "sphere" else 0.0),
-                                           y=spaces.OBSTACLE_Y, radius=args.radius))
-                for moved in ("goal", "sphere") for d in offsets]
+        near = ([in_line(goal_dx=d, radius=args.radius) for d in offsets]
+                + [in_line(sphere_dx=d, radius=args.radius) for d in offsets])
         for pol in args.policies:
             counts = collections.Counter(run_episode(s, pol).outcome for s in near)
             print(f"{pol:20s} {len(near)} near-line layouts (r {args.radius}): {dict(counts)}")
         return
-    behind = Scenario(goals=((x, spaces.OBSTACLE_GOAL_Y),), human_goal=0, disturbances=(0.0,) * 5,
-                      obstacle=Obstacle(x=x, y=spaces.OBSTACLE_Y, radius=spaces.OBSTACLE_RADIUS))
+    behind = in_line()
     scs = layouts(args.n, args.seed)
     for pol in args.policies:
         b = run_episode(behind, pol)

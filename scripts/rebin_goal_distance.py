@@ -29,19 +29,21 @@ from pathlib import Path
 
 import numpy as np
 
+from sa_qd_master.search.archive import archive_add, coverage, make_archive, qd_score
 from sa_qd_master.search.spaces import make_space
 
 
 def _archive(b1: np.ndarray, b2: np.ndarray, f: np.ndarray, space) -> tuple[float, float, float, float]:
-    """(coverage, QD-score [s], mean time per elite [s], share of elites at >= 10 s)."""
-    (lo1, hi1), (lo2, hi2) = space.ranges
-    n1, n2 = space.dims
-    i = np.clip(((b1 - lo1) / (hi1 - lo1) * n1).astype(int), 0, n1 - 1)
-    j = np.clip(((b2 - lo2) / (hi2 - lo2) * n2).astype(int), 0, n2 - 1)
-    best = np.full((n1, n2), -np.inf)
-    np.maximum.at(best, (i, j), f)
-    vals = best[np.isfinite(best)]
-    return len(vals) / (n1 * n2), float(vals.sum()), float(vals.mean()), float((vals >= 10.0).mean())
+    """(coverage, QD-score [s], mean time per elite [s], share of elites at >= 10 s) of a
+    fresh archive of ``space`` holding evaluations with measures ``(b1, b2)`` and times ``f``."""
+    archive = make_archive(space, seed=0)
+    names = space.measure_names  # ("goal_distance", "human_variation")
+    for i, (d, var, v) in enumerate(zip(b1, b2, f, strict=True)):
+        clipped, _ = space.clip({names[0]: float(d), names[1]: float(var)})
+        archive_add(archive, i, np.zeros(space.solution_dim), float(v),
+                    np.array([clipped[n] for n in names]))
+    vals = archive.data("objective")
+    return coverage(archive), qd_score(archive), float(vals.mean()), float((vals >= 10.0).mean())
 
 
 def main(argv: list[str] | None = None) -> int:

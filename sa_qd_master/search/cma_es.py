@@ -125,7 +125,6 @@ class CMAES(SearchBase):
         self._run_info: dict[str, Any] = {}
         #: restarts="reference": the best (params, objective) so far, first found on ties.
         self._first_best: tuple[np.ndarray, float] | None = None
-        self._last_f: list[float] | None = None
         # Current generation.
         self._gen_X: list[np.ndarray] | None = None
         self._gen_first_id = 0
@@ -137,15 +136,13 @@ class CMAES(SearchBase):
     def _start_run(self) -> None:
         popsize, sigma, maxiter = self.popsize0, self.sigma0, None
         x0: np.ndarray | None = None
-        if self.restarts == "reference":
+        if self.restarts in ("ipop", "reference"):
             popsize = self.popsize0 * 2**self._irun
             self._regime = "large" if self._irun else "small"
-            enc = self.space.encoding
-            x0 = (self._first_best[0].copy() if self._first_best is not None
-                  else (np.asarray(enc.lower, float) + np.asarray(enc.upper, float)) / 2)
-        elif self.restarts == "ipop":
-            popsize = self.popsize0 * 2**self._irun
-            self._regime = "large" if self._irun else "small"
+            if self.restarts == "reference":
+                enc = self.space.encoding
+                x0 = (self._first_best[0].copy() if self._first_best is not None
+                      else (np.asarray(enc.lower, float) + np.asarray(enc.upper, float)) / 2)
         elif self._irun == 0:
             self._regime = "small"
         elif sum(self._small_evals) < max(1, sum(self._large_evals)):
@@ -179,20 +176,20 @@ class CMAES(SearchBase):
         self._run_info = {"run": self._irun, "regime": self._regime, "popsize": popsize,
                           "sigma0": sigma}
 
-    def _end_run(self) -> None:
+    def _end_run(self, stop: dict[str, Any]) -> None:
+        """Close the current run; ``stop``: the stop conditions that ended it."""
         assert self._es is not None
         (self._small_evals if self._regime == "small" else self._large_evals).append(
             self._run_evals)
-        stop = (self._reference_stop() if self.restarts == "reference"
-                else {k: v for k, v in self._es.stop().items()})
         self.runs.append({**self._run_info, "evaluations": self._run_evals, "stop": stop})
         self._irun += 1
         self._es = None
 
-    def _reference_stop(self) -> dict[str, Any]:
-        """The reference's stop rules that hold after the last generation (empty: go on)."""
-        assert self._es is not None and self._last_f is not None
-        es, f = self._es, sorted(self._last_f, reverse=True)
+    def _reference_stop(self, f: list[float]) -> dict[str, Any]:
+        """The reference's stop rules that hold after a generation of objectives ``f``
+        (empty: go on)."""
+        assert self._es is not None
+        es, f = self._es, sorted(f, reverse=True)
         mu = max(1, len(f) // 2)
         eig = np.asarray(es.D, float) ** 2  # eigenvalues of C (pycma's D = their roots)
         out: dict[str, Any] = {}
@@ -265,11 +262,11 @@ class CMAES(SearchBase):
             for x, v in zip(X, f, strict=True):  # slot order = evaluation-id order
                 if self._first_best is None or v > self._first_best[1]:
                     self._first_best = (np.asarray(x, float).copy(), float(v))
-            self._last_f = f
-            if self._reference_stop():
-                self._end_run()
-        elif self._es.stop():
-            self._end_run()
+            stop = self._reference_stop(f)
+        else:
+            stop = dict(self._es.stop())
+        if stop:
+            self._end_run(stop)
 
     @property
     def restart_count(self) -> int:
