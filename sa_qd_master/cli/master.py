@@ -11,11 +11,12 @@ from pathlib import Path
 
 from sa_qd_master.cli.shared_flags import add_transport_arguments, make_evaluator
 from sa_qd_worker.cli.flag_types import seconds
+from sa_qd_master.search.registry import ALGORITHM_NAMES
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--config", metavar="FILE", help="run configuration (TOML); flags below override it")
-    p.add_argument("--algorithm", help="map-elites | cma-es | random | cma-me | cma-mae")
+    p.add_argument("--algorithm", help=" | ".join(ALGORITHM_NAMES))
     p.add_argument("--space", help="distance-rationality | distance-variation | obstacle")
     p.add_argument("--goals", type=int, help="number of goals (2 or 3; 1 for obstacle)")
     p.add_argument("--evaluations", type=int, help="evaluation budget")

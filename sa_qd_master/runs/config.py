@@ -5,7 +5,7 @@ one file, so a reader checks a configuration against one place.)
 
 Layout (TOML): top-level run keys, then one table per concern::
 
-    algorithm = "map-elites"       # map-elites | cma-es | random | cma-me | cma-mae
+    algorithm = "map-elites"       # map-elites | cma-es | random | cma-me | cma-mae | cma-mae-lab
     space = "distance-variation"   # distance-rationality | distance-variation | obstacle
     goals = 2                      # 2 or 3 (distance-*), 1 (obstacle); omit for default
     evaluations = 10000
@@ -18,7 +18,7 @@ Layout (TOML): top-level run keys, then one table per concern::
 
     [map_elites]  n_init, sigma_goals [m], sigma_disturbances [m]
     [cma_es]      popsize, sigma0 [m], stds_goals, stds_disturbances, restarts, max_resamples
-    [emitters]    n_emitters, batch_size, sigma0 [m], ranker, learning_rate, threshold_min
+    [emitters]    n_emitters, batch_size, sigma0 [m], ranker, learning_rate, threshold_min, x0
     [obstacle]    goal_y [m], obstacle_y [m], radius [m]
     [dispatch]    in_flight_per_worker, request_timeout_s [s], max_retries
     [measures.<name>]  range = [low, high], bins = n     (overrides of the space's axes)
@@ -42,6 +42,7 @@ from typing import Any
 from sa_qd_assist.policies.registry import POLICY_NAMES
 from sa_qd_master.search import registry, spaces
 from sa_qd_master.search.base import SearchBase
+from sa_qd_master.search.pyribs_emitters import X0_RULES
 from sa_qd_worker.sim.episode import RATE_LIMITS_HZ
 from sa_qd_worker.sim.human_model import ADVANCE_RULES, DEFAULT_ADVANCE_RULE
 
@@ -199,6 +200,7 @@ class EmitterSettings(_Section):
     ranker: str | None = _f(None, "str?", "pyribs ranker name")
     learning_rate: float = _f(0.01, "float", "CMA-MAE archive learning rate")
     threshold_min: float = _f(0.0, "float", "CMA-MAE initial cell threshold [s]")
+    x0: str = _f("random", "str", "where emitters start: random | centre")
 
     def __post_init__(self) -> None:
         _require(self.n_emitters >= 1, "emitters.n_emitters", "int >= 1", self.n_emitters)
@@ -210,6 +212,7 @@ class EmitterSettings(_Section):
                  self.learning_rate)
         _require(math.isfinite(self.threshold_min), "emitters.threshold_min", "finite float",
                  self.threshold_min)
+        _require(self.x0 in X0_RULES, "emitters.x0", f"one of {list(X0_RULES)}", self.x0)
 
 
 @dataclass(frozen=True)

@@ -11,7 +11,10 @@
 
 ``archive`` is the archive QD metrics are computed on: the scheduler's archive for
 CMA-ME, the result archive for CMA-MAE. Every emitter starts at a uniformly random x0 in
-the box; pyribs' CMA-ES resamples out-of-bounds solutions. Parameters are in metres and
+the box (``x0="random"``, the default) or at its centre (``x0="centre"``, as the lab's
+``cma_mae.gin`` does: "halfway between bounds"); pyribs' CMA-ES resamples out-of-bounds
+solutions (the lab's code instead clips them and subtracts the squared clipping distance
+from the objective the emitter sees; not reproduced). Parameters are in metres and
 sigma0 is isotropic (pyribs' CMA-ES has no per-coordinate scaling).
 
 Batches: each ``scheduler.ask()`` batch (n_emitters x batch_size solutions) is released as
@@ -31,7 +34,10 @@ from sa_qd_master.search.archive import EVAL_ID_FIELD, make_archive
 from sa_qd_master.search.base import SearchBase
 from sa_qd_master.search.spaces import BehaviourSpace
 
-__all__ = ["EmitterSearch"]
+__all__ = ["X0_RULES", "EmitterSearch"]
+
+#: Where the emitters start: a uniform draw per emitter, or the box's centre.
+X0_RULES = ("random", "centre")
 
 _VARIANTS = {
     # variant: (default ranker, selection_rule, restart_rule)
@@ -53,6 +59,8 @@ class EmitterSearch(SearchBase):
         sigma0: Initial step size [m] (> 0).
         ranker: pyribs ranker name; None = the variant's standard ranker.
         learning_rate, threshold_min: CMA-MAE archive settings (ignored for CMA-ME).
+        x0: Where every emitter starts: "random" (uniform in the box, one draw per
+            emitter) or "centre" (the box's centre).
 
     Raises:
         ValueError: Invalid argument.
@@ -61,7 +69,7 @@ class EmitterSearch(SearchBase):
     def __init__(self, *, space: BehaviourSpace, budget: int, seed: int, variant: str = "cma-me",
                  n_emitters: int = 5, batch_size: int = 12, sigma0: float = 0.02,
                  ranker: str | None = None, learning_rate: float = 0.01,
-                 threshold_min: float = 0.0) -> None:
+                 threshold_min: float = 0.0, x0: str = "random") -> None:
         if variant not in _VARIANTS:
             raise ValueError(f"variant: expected one of {list(_VARIANTS)}, got {variant!r}")
         if n_emitters < 1:
@@ -70,6 +78,8 @@ class EmitterSearch(SearchBase):
             raise ValueError(f"batch_size: expected >= 2, got {batch_size}")
         if not sigma0 > 0:
             raise ValueError(f"sigma0: expected > 0, got {sigma0}")
+        if x0 not in X0_RULES:
+            raise ValueError(f"x0: expected one of {list(X0_RULES)}, got {x0!r}")
         if variant == "cma-mae" and not 0 < learning_rate <= 1:
             raise ValueError(f"learning_rate: expected a value in (0, 1], got {learning_rate}")
         super().__init__(space=space, budget=budget, seed=seed)
@@ -90,10 +100,11 @@ class EmitterSearch(SearchBase):
             result_archive = None
         enc = space.encoding
         bounds = list(zip(enc.lower.tolist(), enc.upper.tolist(), strict=True))
+        centre = (enc.lower + enc.upper) / 2.0
         emitters = [
             EvolutionStrategyEmitter(
                 self._main_archive,
-                x0=self._uniform(self._rng),
+                x0=self._uniform(self._rng) if x0 == "random" else centre,
                 sigma0=sigma0,
                 ranker=self.ranker,
                 selection_rule=selection_rule,

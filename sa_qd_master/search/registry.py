@@ -28,12 +28,15 @@ class Algorithm:
         section: The run configuration's section whose fields are the constructor's
             keyword arguments; None for none.
         fixed: Extra keyword arguments (e.g. ``variant`` for the pyribs emitters).
+        preset: Section fields this row sets itself, over the run's section (a named
+            setting such as ``cma-mae-lab``); the config's values of these keys are unused.
     """
 
     module: str
     cls: str
     section: str | None = None
     fixed: tuple[tuple[str, Any], ...] = ()
+    preset: tuple[tuple[str, Any], ...] = ()
 
 
 ALGORITHMS: dict[str, Algorithm] = {
@@ -44,6 +47,14 @@ ALGORITHMS: dict[str, Algorithm] = {
                         (("variant", "cma-me"),)),
     "cma-mae": Algorithm("sa_qd_master.search.pyribs_emitters", "EmitterSearch", "emitters",
                          (("variant", "cma-mae"),)),
+    # CMA-MAE as the authors' lab runs it (icaros-usc/dsas qd/config/shared_autonomy/
+    # cma_mae.gin and map_elites.gin): 8 emitters x 37, sigma0 0.01, every emitter from the
+    # box's centre, archive learning rate 0.1, threshold_min 0.
+    "cma-mae-lab": Algorithm("sa_qd_master.search.pyribs_emitters", "EmitterSearch", "emitters",
+                             (("variant", "cma-mae"),),
+                             (("n_emitters", 8), ("batch_size", 37), ("sigma0", 0.01),
+                              ("learning_rate", 0.1), ("threshold_min", 0.0), ("x0", "centre"),
+                              ("ranker", None))),
 }
 ALGORITHM_NAMES: tuple[str, ...] = tuple(ALGORITHMS)
 
@@ -64,4 +75,7 @@ def make_search(name: str, space: BehaviourSpace, *, budget: int, seed: int,
     row = ALGORITHMS[name]
     cls = getattr(importlib.import_module(row.module), row.cls)
     kwargs = dict(options or {}) if row.section else {}
-    return cls(space=space, budget=budget, seed=seed, **kwargs, **dict(row.fixed))
+    kwargs.update(row.preset)
+    search = cls(space=space, budget=budget, seed=seed, **kwargs, **dict(row.fixed))
+    search.name = name
+    return search
