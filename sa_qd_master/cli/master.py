@@ -10,8 +10,8 @@ import time
 from pathlib import Path
 
 from sa_qd_master.cli.shared_flags import add_transport_arguments, make_evaluator
-from sa_qd_worker.cli.flag_types import seconds
 from sa_qd_master.search.registry import ALGORITHM_NAMES
+from sa_qd_worker.cli.flag_types import seconds
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
