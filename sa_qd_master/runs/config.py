@@ -19,6 +19,8 @@ Layout (TOML): top-level run keys, then one table per concern::
     [map_elites]  n_init, sigma_goals [m], sigma_disturbances [m]
     [cma_es]      popsize, sigma0 [m], stds_goals, stds_disturbances, restarts, max_resamples
     [emitters]    n_emitters, batch_size, sigma0 [m], ranker, learning_rate, threshold_min, x0
+    [surrogate]   n_init, round_size, inner_iterations, n_emitters, batch_size, sigma0 [m],
+                  learning_rate, n_trees, kappa, pipeline, background
     [obstacle]    goal_y [m], obstacle_y [m], radius [m]
     [dispatch]    in_flight_per_worker, request_timeout_s [s], max_retries
     [measures.<name>]  range = [low, high], bins = n     (overrides of the space's axes)
@@ -60,6 +62,7 @@ __all__ = [
     "MeasureOverride",
     "ObstacleSettings",
     "RunConfig",
+    "SurrogateSearchSettings",
     "from_args",
     "load_config",
 ]
@@ -216,6 +219,38 @@ class EmitterSettings(_Section):
 
 
 @dataclass(frozen=True)
+class SurrogateSearchSettings(_Section):
+    """The surrogate-assisted search (``sa_qd_master/search/surrogate.py``)."""
+
+    _section = "surrogate"
+    n_init: int = _f(100, "int", "uniform scenarios of round 0")
+    round_size: int = _f(200, "int", "real evaluations per later round")
+    inner_iterations: int = _f(200, "int", "CMA-MAE iterations on the model per round")
+    n_emitters: int = _f(8, "int", "emitters of the model search")
+    batch_size: int = _f(37, "int", "solutions per emitter per model-search iteration")
+    sigma0: float = _f(0.01, "float", "initial step size of the model search [m]")
+    learning_rate: float = _f(0.1, "float", "archive learning rate of the model search")
+    n_trees: int = _f(64, "int", "trees of the model ensemble")
+    kappa: float = _f(1.0, "float", "weight of the ensemble's spread in the model search")
+    pipeline: bool = _f(True, "bool", "train while the previous round runs (round r from rounds < r-1)")
+    background: bool = _f(True, "bool", "compute rounds in a thread (same results either way)")
+
+    def __post_init__(self) -> None:
+        for key, ok, expected in (
+            ("n_init", self.n_init >= 2, "int >= 2"),
+            ("round_size", self.round_size >= 1, "int >= 1"),
+            ("inner_iterations", 1 <= self.inner_iterations <= 100_000, "int in [1, 100000]"),
+            ("n_emitters", 1 <= self.n_emitters <= 1000, "int in [1, 1000]"),
+            ("batch_size", 2 <= self.batch_size <= 10_000, "int in [2, 10000]"),
+            ("sigma0", self.sigma0 > 0, "float > 0"),
+            ("learning_rate", 0 < self.learning_rate <= 1, "float in (0, 1]"),
+            ("n_trees", 2 <= self.n_trees <= 10_000, "int in [2, 10000]"),
+            ("kappa", math.isfinite(self.kappa) and self.kappa >= 0, "finite float >= 0"),
+        ):
+            _require(ok, f"surrogate.{key}", expected, getattr(self, key))
+
+
+@dataclass(frozen=True)
 class ObstacleSettings(_Section):
     """Fixed geometry of the obstacle space [m]."""
 
@@ -290,6 +325,7 @@ _SECTIONS: dict[str, type[_Section]] = {
     "map_elites": MapElitesSettings,
     "cma_es": CMAESSettings,
     "emitters": EmitterSettings,
+    "surrogate": SurrogateSearchSettings,
     "obstacle": ObstacleSettings,
     "dispatch": DispatchSettings,
 }
@@ -320,6 +356,7 @@ class RunConfig:
     map_elites: MapElitesSettings = field(default_factory=MapElitesSettings)
     cma_es: CMAESSettings = field(default_factory=CMAESSettings)
     emitters: EmitterSettings = field(default_factory=EmitterSettings)
+    surrogate: SurrogateSearchSettings = field(default_factory=SurrogateSearchSettings)
     obstacle: ObstacleSettings = field(default_factory=ObstacleSettings)
     dispatch: DispatchSettings = field(default_factory=DispatchSettings)
     measures: Mapping[str, MeasureOverride] = field(default_factory=dict)

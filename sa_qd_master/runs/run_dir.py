@@ -240,6 +240,16 @@ class RunDir:
 
     # --- checkpoint ----------------------------------------------------------------
 
+    @property
+    def search_stats_path(self) -> Path:
+        """``search_stats.json``: what the algorithm reports of itself (e.g. the surrogate
+        search's time per round), written at the end of a run."""
+        return self.path / "search_stats.json"
+
+    def write_search_stats(self, stats: Mapping[str, Any]) -> None:
+        """Write ``search_stats.json`` (JSON, atomically)."""
+        _fsync_write(self.search_stats_path, (json.dumps(stats, indent=1) + "\n").encode())
+
     def write_checkpoint(self, state: Mapping[str, Any]) -> None:
         """Write ``state`` (JSON-ready) to ``checkpoint.json`` atomically (no temp file left)."""
         payload = {"format": CHECKPOINT_FORMAT, **state}

@@ -49,6 +49,7 @@ from sa_qd_master.runs.config import RunConfig
 from sa_qd_master.runs.evaluation_record import EvaluationRecord, Timings
 from sa_qd_master.runs.evaluator import EvalOptions, EvalOutcome, Evaluator, eval_seed
 from sa_qd_master.runs.progress import ProgressLine
+from sa_qd_master.runs.provenance import record_session
 from sa_qd_master.runs.run_dir import RunDir
 from sa_qd_master.search.archive import coverage, qd_score
 from sa_qd_master.search.base import SearchBase
@@ -112,6 +113,9 @@ def replay_record(search: SearchBase, rec: EvaluationRecord) -> None:
     target = rec.issued_before_tell
     while search.n_issued < target:
         if not search.ask(target - search.n_issued):
+            search.settle()
+            if search.ask(target - search.n_issued):
+                continue
             raise RuntimeError(
                 f"resume: replay diverged: the search issues nothing at {search.n_issued} "
                 f"ids while the log had {target} issued when id {eval_id} was told"
@@ -183,12 +187,14 @@ class _Loop:
 
     def start_new(self) -> None:
         self.rd.init(self.config)
+        record_session(self.rd.path, kind="new")
         self.search = self.config.make_search()
         self.run_id = uuid.uuid4().hex[:12]
         self.rd.reset_progress()
         self.checkpoint()
 
     def start_resume(self) -> None:
+        record_session(self.rd.path, kind="resume")
         records = self.rd.read_evaluations(repair=True)
         ckpt: dict[str, Any] | None = None
         try:
@@ -271,10 +277,10 @@ class _Loop:
                 self.submit(self.to_submit.popleft())
                 cap -= 1
             if cap > 0:
-                for eval_id, params in search.ask(cap):
-                    self.inflight[eval_id] = _Flight(params=params,
-                                                     scenario=search.space.to_scenario(params))
-                    self.submit(eval_id)
+                self._ask_and_submit(cap)
+            if not self.inflight and not self.to_submit and cap > 0:
+                search.settle()  # e.g. a model still training: wait for it, then ask again
+                self._ask_and_submit(cap)
             if not self.inflight and not self.to_submit and cap > 0:
                 raise RuntimeError(
                     f"search stalled: nothing in flight and {search.name} issues nothing "
@@ -284,6 +290,12 @@ class _Loop:
                 self.handle(outcome)
                 if search.n_told - self.last_checkpoint >= self.config.checkpoint_every:
                     self.checkpoint()
+
+    def _ask_and_submit(self, cap: int) -> None:
+        for eval_id, params in self.search.ask(cap):
+            self.inflight[eval_id] = _Flight(params=params,
+                                             scenario=self.search.space.to_scenario(params))
+            self.submit(eval_id)
 
     def handle(self, o: EvalOutcome) -> None:
         if o.run_id != self.run_id:
@@ -382,6 +394,9 @@ class _Loop:
     def finish(self, *, plots: bool) -> None:
         self.checkpoint()
         self.rd.save_archive(self.search.archive, self.search.space, self.bag_paths)
+        stats = self.search.stats()
+        if stats:
+            self.rd.write_search_stats(stats)
         if not plots:
             return
         try:

@@ -28,6 +28,9 @@ __all__ = ["SUMMARY_FILE", "SUMMARY_FORMAT", "is_summary", "read_summary", "writ
 SUMMARY_FILE = "summary.json"
 SUMMARY_FORMAT = "sa-qd-summary-1"
 _COPIED = ("config.toml", "progress.csv", "elites.csv")
+#: Written by newer versions only: the code and libraries that made the run, the
+#: algorithm's own figures.
+_COPIED_IF_PRESENT = ("provenance.json", "search_stats.json")
 _MAX_BYTES = 4 * 1024 * 1024
 
 
@@ -73,6 +76,9 @@ def write_summary(run_dir: str | Path, out: str | Path) -> Path:
     out.mkdir(parents=True, exist_ok=True)
     for name in _COPIED:
         shutil.copyfile(rd.path / name, out / name)
+    for name in _COPIED_IF_PRESENT:
+        if (rd.path / name).is_file():
+            shutil.copyfile(rd.path / name, out / name)
     save_archive(load_run_archive(rd, config), out)  # archive.npz + archive.csv, data only
     index = make_archive(space, seed=0)
     counts = np.zeros(space.cells, dtype=np.int64)

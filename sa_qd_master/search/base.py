@@ -13,6 +13,9 @@ Contract (like pyribs' emitters/scheduler, but per evaluation and asynchronous):
   the assessment [s] (higher = worse assistance = better scenario), measures a
   ``(measure_dim,)`` array in the space's axis order.
 - ``done()``: the budget is issued and every issued id told.
+- ``settle()``: block until background work the next ``ask`` depends on is done (the
+  surrogate search trains its model in a thread; every other algorithm: a no-op). Whether
+  ``ask`` waits for it never changes what it issues, only when.
 - ``archive``: the GridArchive (a pseudo-archive for CMA-ES and random search) that
   holds every told evaluation.
 
@@ -63,6 +66,10 @@ class Search(Protocol):
 
     def done(self) -> bool:
         """Budget issued and all issued ids told."""
+        ...
+
+    def settle(self) -> None:
+        """Block until background work the next ``ask`` waits for is finished."""
         ...
 
     @property
@@ -189,6 +196,15 @@ class SearchBase:
     def done(self) -> bool:
         """Budget issued and all issued ids told."""
         return self._n_issued >= self.budget and not self._pending
+
+    def settle(self) -> None:
+        """Block until any background work the next ``ask`` depends on is finished (a
+        no-op for algorithms without any; the search loop calls it when nothing is in
+        flight and ``ask`` issued nothing, replay when ``ask`` issued too few)."""
+
+    def stats(self) -> dict[str, Any]:
+        """JSON-able figures the algorithm reports of itself ({} for none)."""
+        return {}
 
     def state_dict(self) -> dict[str, Any]:
         """Deep copy of the full state (archive, optimiser, RNGs, pending ids)."""

@@ -55,6 +55,7 @@ ALGORITHMS: dict[str, Algorithm] = {
                              (("n_emitters", 8), ("batch_size", 37), ("sigma0", 0.01),
                               ("learning_rate", 0.1), ("threshold_min", 0.0), ("x0", "centre"),
                               ("ranker", None))),
+    "surrogate": Algorithm("sa_qd_master.search.surrogate", "SurrogateSearch", "surrogate"),
 }
 ALGORITHM_NAMES: tuple[str, ...] = tuple(ALGORITHMS)
 
