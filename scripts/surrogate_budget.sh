@@ -1,0 +1,58 @@
+#!/usr/bin/env bash
+# Issue 21's runs at the lab's budget (10,000 real evaluations per trial), one trial at a
+# time, resumable, each finished trial's summary committed as it finishes, in priority order:
+#   1. surrogate, BC1 & BC2 with 2 goals (distance-variation-2g), trials 0-4
+#   2. cma-mae-lab (the lab's CMA-MAE settings), distance-variation-2g, trials 0-2
+#   3. surrogate, distance-rationality-2g and distance-variation-3g, trials 0-2
+#   4. cma-mae-lab, distance-rationality-2g and distance-variation-3g, trials 0-2
+#   5. distance-variation-2g trials 3-4 of cma-mae-lab, cma-mae and cma-me (trials 0-2 of the
+#      last two are results/paper-budget's)
+# Run directories go to runs/surrogate (not committed), summaries to
+# results/surrogate-budget/ (committed). Killed at any point, the next call resumes the
+# unfinished trial and skips the finished ones.
+# Usage: [SUMMARY_REPO=DIR] [STEPS="1 2 3 4 5"] scripts/surrogate_budget.sh [--no-commit]
+set -euo pipefail
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+cd "$ROOT"
+SAQD="${SAQD:-$ROOT/.venv/bin/sa-qd}"
+RUNS="${SURROGATE_RUNS:-runs/surrogate}"
+SUMMARY_REPO="${SUMMARY_REPO:-$ROOT}"
+SUMMARY="$SUMMARY_REPO/results/surrogate-budget"
+COMMIT=1
+[ "${1:-}" = "--no-commit" ] && COMMIT=0
+PROCS="${PROCS:-2}"
+STEPS="${STEPS:-1 2 3 4 5}"
+
+export_trials() {  # export_trials EXPERIMENT_DIR: summaries of its finished trials, committed
+  local src="$1" dst="$SUMMARY/$(basename "$1")" written
+  written=$("$(dirname "$SAQD")/python" "$ROOT/scripts/export_summaries.py" "$src" "$dst")
+  [ -n "$written" ] || return 0
+  echo "$written" | sed 's/^/[surrogate_budget] exported /'
+  if [ "$COMMIT" = 1 ]; then
+    for _ in 1 2 3 4 5; do
+      git -C "$SUMMARY_REPO" add "$dst" && \
+        git -C "$SUMMARY_REPO" commit -q -m "surrogate budget: $(echo "$written" | wc -l) finished trial(s) of $(basename "$1") (summaries)" -- "$dst" && break
+      sleep 2  # another git process holds the index lock
+    done
+  fi
+}
+
+run_cell() {  # run_cell SPACE ALGORITHM TRIAL
+  "$SAQD" experiment table1 --trials 1 --first-trial "$3" --out "$RUNS/table1" --procs "$PROCS" \
+    --no-plots --evaluations 10000 --spaces "$1" --algorithms "$2"
+  export_trials "$RUNS/table1"
+}
+
+for step in $STEPS; do
+  case $step in
+    1) for t in 0 1 2 3 4; do run_cell distance-variation-2g surrogate $t; done ;;
+    2) for t in 0 1 2; do run_cell distance-variation-2g cma-mae-lab $t; done ;;
+    3) for t in 0 1 2; do for s in distance-rationality-2g distance-variation-3g; do
+         run_cell $s surrogate $t; done; done ;;
+    4) for t in 0 1 2; do for s in distance-rationality-2g distance-variation-3g; do
+         run_cell $s cma-mae-lab $t; done; done ;;
+    5) for t in 3 4; do for a in cma-mae-lab cma-mae cma-me; do
+         run_cell distance-variation-2g $a $t; done; done ;;
+  esac
+done
+echo "[surrogate_budget] all trials finished; summaries in $SUMMARY"
