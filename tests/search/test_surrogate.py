@@ -141,7 +141,7 @@ def test_same_seed_same_scenarios_in_any_order_thread_or_not_and_on_replay():
         runs.append((s, log))
     by_id = [{eid: p for eid, p, _ in log} for _, log in runs]
     assert by_id[0] == by_id[1] == by_id[2]
-    cells = [sorted(zip(s.archive.data()["index"].tolist(), s.archive.data()["eval_id"].tolist()))
+    cells = [sorted(zip(s.archive.data()["index"].tolist(), s.archive.data()["eval_id"].tolist(), strict=True))
              for s, _ in runs]
     assert cells[0] == cells[1] == cells[2]
     # replay a log as resume does, stopping half-way: same state as the live search then
@@ -156,15 +156,15 @@ def test_same_seed_same_scenarios_in_any_order_thread_or_not_and_on_replay():
     rebuilt = rebuild_search(cfg, records)
     assert rebuilt.n_told == 110 and rebuilt.done()
     assert sorted(zip(rebuilt.archive.data()["index"].tolist(),
-                      rebuilt.archive.data()["eval_id"].tolist())) == cells[1]
+                      rebuilt.archive.data()["eval_id"].tolist(), strict=True)) == cells[1]
 
 
 def test_settings_are_checked():
-    with pytest.raises(ConfigError, match="surrogate.round_size"):
+    with pytest.raises(ConfigError, match=r"surrogate\.round_size"):
         RunConfig.from_dict({"algorithm": "surrogate", "surrogate": {"round_size": 0}})
-    with pytest.raises(ConfigError, match="surrogate.kappa"):
+    with pytest.raises(ConfigError, match=r"surrogate\.kappa"):
         RunConfig.from_dict({"algorithm": "surrogate", "surrogate": {"kappa": -1.0}})
-    with pytest.raises(ConfigError, match="surrogate.nope"):
+    with pytest.raises(ConfigError, match=r"surrogate\.nope"):
         RunConfig.from_dict({"algorithm": "surrogate", "surrogate": {"nope": 1}})
     with pytest.raises(ValueError, match="n_init"):
         SurrogateSearch(space=make_space("distance-variation"), budget=10, seed=0, n_init=1)
