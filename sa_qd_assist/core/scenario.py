@@ -28,6 +28,7 @@ from typing import Any
 import numpy as np
 
 from sa_qd_assist.core import frame
+from sa_qd_assist.core.quaternion import quat_multiply_tuple
 from sa_qd_assist.core.scene import Goal, Scene
 
 __all__ = [
@@ -293,20 +294,6 @@ def load_scenario(path: str | PathLike[str]) -> Scenario:
         raise ScenarioError(f"{path}: {exc}") from exc
 
 
-def _quat_mul(q1: np.ndarray, q2: np.ndarray) -> np.ndarray:
-    """Hamilton product q1 * q2 of (x, y, z, w) quaternions."""
-    x1, y1, z1, w1 = q1
-    x2, y2, z2, w2 = q2
-    return np.array(
-        [
-            w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
-            w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
-            w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2,
-            w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
-        ]
-    )
-
-
 def _goal(x: float, y: float, rolls: Sequence[float]) -> Goal:
     position = frame.paper_to_base(x, y, 0.0)
     base_quat = np.asarray(frame.EE_QUAT_XYZW, dtype=np.float64)
@@ -316,7 +303,7 @@ def _goal(x: float, y: float, rolls: Sequence[float]) -> Goal:
     for roll in rolls:
         targets.append(target.copy())
         q_roll = np.array([math.sin(roll / 2.0), 0.0, 0.0, math.cos(roll / 2.0)])
-        q = _quat_mul(q_roll, base_quat)
+        q = np.array(quat_multiply_tuple(q_roll, base_quat))
         quats.append(q / np.linalg.norm(q))
     return Goal(position=position, targets=np.array(targets), target_quats=np.array(quats))
 

@@ -36,21 +36,15 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from sa_qd_assist.policies import costs, obstacle_path
-from sa_qd_assist.policies.goal_predictor import MAX_PROB_ANY_GOAL, GoalPredictor
-from sa_qd_assist.policies.hindsight import (
+from sa_qd_assist.policies.goal_evaluator import (
     OBSTACLE_MARGIN,
-    OBSTACLE_MODELS,
     OBSTACLE_PUSH_SPEED,
     ROBOT_ONLY_EXTRA,
-    GoalEvaluator,
-    Quat,
     RawEvaluation,
-    TickEvaluation,
-    Twist,
-    Vec3,
-    act_inputs,
-    check_policy_params,
 )
+from sa_qd_assist.policies.goal_policy import GoalPolicy
+from sa_qd_assist.policies.goal_predictor import MAX_PROB_ANY_GOAL
+from sa_qd_assist.policies.inputs import Twist, Vec3
 
 if TYPE_CHECKING:  # pragma: no cover
     from sa_qd_assist.core.scene import Scene
@@ -100,16 +94,18 @@ def _confidence(p: Sequence[float]) -> float:
     return top - second
 
 
-class BlendingPolicy:
+class BlendingPolicy(GoalPolicy):
     """Linear policy blending (policy interface of ``docs/design.md``).
 
     Args:
         mode: ``'timid'`` or ``'aggressive'``.
         linear, action_apply_time, obstacle_aware, max_prob, obstacle_margin,
-        obstacle_push_speed, path_margin: as for :class:`sa_qd_assist.policies.hindsight.HindsightPolicy`.
+        obstacle_push_speed, path_margin, obstacle_model: as for
+        :class:`~sa_qd_assist.policies.goal_policy.GoalPolicy`.
+        semantics: one of :data:`BLEND_SEMANTICS` (module doc).
         name: policy name; default ``'blend-<mode>'``.
     Raises:
-        ValueError: unknown mode or bad parameters.
+        ValueError: unknown mode or semantics, or bad parameters.
     """
 
     def __init__(
@@ -129,78 +125,23 @@ class BlendingPolicy:
     ) -> None:
         if mode not in BLEND_MODES:
             raise ValueError(f"mode: expected one of {BLEND_MODES}, got {mode!r}")
-        check_policy_params(action_apply_time, obstacle_margin, obstacle_push_speed, path_margin)
-        if obstacle_model not in OBSTACLE_MODELS:
-            raise ValueError(f"obstacle_model: expected one of {', '.join(OBSTACLE_MODELS)}, "
-                             f"got {obstacle_model!r}")
-        self.obstacle_model = obstacle_model
+        super().__init__(linear=linear, action_apply_time=action_apply_time, obstacle_aware=obstacle_aware,
+                         max_prob=max_prob, obstacle_margin=obstacle_margin,
+                         obstacle_push_speed=obstacle_push_speed, path_margin=path_margin,
+                         obstacle_model=obstacle_model, name=name if name is not None else f"blend-{mode}")
         if semantics not in BLEND_SEMANTICS:
             raise ValueError(f"semantics: expected one of {', '.join(BLEND_SEMANTICS)}, got {semantics!r}")
         self.semantics = semantics
-        self.path_margin = float(path_margin)
         self.mode = mode
-        self.linear = bool(linear)
-        self.action_apply_time = float(action_apply_time)
-        self.obstacle_aware = bool(obstacle_aware)
-        self.max_prob = float(max_prob)
-        self.obstacle_margin = float(obstacle_margin)
-        self.obstacle_push_speed = float(obstacle_push_speed)
-        self.name = name if name is not None else f"blend-{mode}"
-        self._evaluator: GoalEvaluator | None = None
-        self._predictor: GoalPredictor | None = None
-        self._last_raw: RawEvaluation | None = None
-        self._last: TickEvaluation | None = None
         self._alpha = float("nan")
 
     def reset(self, scene: Scene) -> None:
         """Start an episode in ``scene``: uniform belief, alpha nan until the first ``act``."""
-        self._evaluator = GoalEvaluator(
-            scene,
-            linear=self.linear,
-            action_apply_time=self.action_apply_time,
-            obstacle_aware=self.obstacle_aware,
-            obstacle_margin=self.obstacle_margin,
-            obstacle_push_speed=self.obstacle_push_speed,
-            path_margin=self.path_margin,
-            obstacle_model=self.obstacle_model,
-        )
-        self._predictor = GoalPredictor(self._evaluator.n_goals, max_prob=self.max_prob)
-        self._last_raw = None
-        self._last = None
+        super().reset(scene)
         self._alpha = float("nan")
 
-    def act(
-        self, ee_pos: np.ndarray, ee_quat: np.ndarray, user_twist: np.ndarray, dt: float
-    ) -> np.ndarray:
-        """One control tick: ``alpha * robot + (1 - alpha) * user``.
-
-        Args:
-            ee_pos: (3,) end-effector position [m], base frame.
-            ee_quat: (4,) end-effector orientation, xyzw, base frame.
-            user_twist: (6,) user command [m/s, rad/s], base frame.
-            dt: control period [s] (> 0; not used by the reference's per-tick constants).
-        Returns:
-            (6,) float64 twist [m/s, rad/s], base frame.
-        Raises:
-            RuntimeError: called before ``reset``.
-            ValueError: badly shaped or non-finite inputs, dt <= 0.
-        """
-        if self._evaluator is None or self._predictor is None:
-            raise RuntimeError("act() called before reset(scene)")
-        return np.array(self.act_floats(*act_inputs(ee_pos, ee_quat, user_twist, dt)), dtype=np.float64)
-
-    def act_floats(self, p: Vec3, q: Quat, u: Twist) -> list[float]:
-        """:meth:`act` on validated Python floats (see :func:`~sa_qd_assist.policies.hindsight.act_inputs`):
-        ``p`` (3,) [m], ``q`` (4,) unit xyzw, ``u`` (6,) [m/s, rad/s] -> twist (6,) list.
-
-        Raises:
-            RuntimeError: called before ``reset``.
-        """
-        if self._evaluator is None or self._predictor is None:
-            raise RuntimeError("act() called before reset(scene)")
-        ev = self._evaluator._evaluate(p, q, u)
-        prob = self._predictor.update_lists(ev.q_values, ev.values)
-        self._last_raw, self._last = ev, None
+    def _command(self, p: Vec3, u: Twist, ev: RawEvaluation, prob: list[float]) -> list[float]:
+        """``alpha * robot + (1 - alpha) * user`` of the most probable goal's action (module doc)."""
         robot = list(ev.actions[prob.index(max(prob))])  # the first most probable goal (numpy.argmax)
         if self.semantics == "reference":
             return self._reference_blend(p, u, robot, _confidence(prob))
@@ -236,20 +177,6 @@ class BlendingPolicy:
         return assisted
 
     @property
-    def belief(self) -> np.ndarray:
-        """(n_goals,) goal probabilities; an empty (0,) array before ``reset``."""
-        if self._predictor is None:
-            return np.zeros(0)
-        return self._predictor.probabilities
-
-    @property
     def alpha(self) -> float:
         """Robot share of the last command (nan before the first ``act``)."""
         return self._alpha
-
-    @property
-    def last_evaluation(self) -> TickEvaluation | None:
-        """V, Q and per-goal actions of the last tick (None before the first ``act``)."""
-        if self._last is None and self._last_raw is not None:
-            self._last = self._last_raw.to_arrays()
-        return self._last

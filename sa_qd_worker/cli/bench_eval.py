@@ -41,7 +41,7 @@ def time_episodes(scenarios, policy_name: str, *, sim: str, rate_hz: float) -> d
     """
     import math
 
-    from sa_qd_assist.policies.hindsight import unit_quat
+    from sa_qd_assist.policies.inputs import unit_quat
     from sa_qd_assist.policies.registry import make_policy
     from sa_qd_worker.sim.episode import Episode, shared_arm
     from sa_qd_worker.sim.human_model import SimulatedHuman
@@ -77,7 +77,7 @@ def time_episodes(scenarios, policy_name: str, *, sim: str, rate_hz: float) -> d
                 t1 = pc()
                 u = human.command(pos[0], pos[1])
                 t2 = pc()
-                r = policy.act_floats(pos, unit_quat(quat), u)
+                r = policy.act_floats(pos, unit_quat(quat), u, ep.dt)
                 t3 = pc()
                 ep.advance_floats(r)
                 t4 = pc()

@@ -60,6 +60,7 @@ import pybullet
 from numpy.linalg import _umath_linalg
 
 from sa_qd_assist.core import frame
+from sa_qd_assist.core.quaternion import quat_error_tuple, quat_exp_tuple, quat_multiply_tuple, quat_normalized_tuple
 
 __all__ = [
     "ASSET_DIR",
@@ -124,47 +125,6 @@ PROBE_PARK: tuple[float, float, float] = (60.0, 0.0, -50.0)
 HULL_MARGIN: float = 0.001
 
 _IDENTITY_QUAT = (0.0, 0.0, 0.0, 1.0)
-
-
-# ----------------------------------------------------------------------------- quaternions
-def _quat_mul(a: tuple[float, ...], b: tuple[float, ...]) -> tuple[float, float, float, float]:
-    """Hamilton product a * b of xyzw quaternions."""
-    ax, ay, az, aw = a
-    bx, by, bz, bw = b
-    return (
-        aw * bx + ax * bw + ay * bz - az * by,
-        aw * by - ax * bz + ay * bw + az * bx,
-        aw * bz + ax * by - ay * bx + az * bw,
-        aw * bw - ax * bx - ay * by - az * bz,
-    )
-
-
-def _quat_error(
-    target: tuple[float, ...], current: tuple[float, ...]
-) -> tuple[float, float, float]:
-    """Rotation vector [rad] (base frame) of target * conj(current): rotates current onto target."""
-    x, y, z, w = _quat_mul(target, (-current[0], -current[1], -current[2], current[3]))
-    if w < 0.0:
-        x, y, z, w = -x, -y, -z, -w
-    s = math.sqrt(x * x + y * y + z * z)
-    if s < 1e-12:
-        return (2.0 * x, 2.0 * y, 2.0 * z)
-    k = 2.0 * math.atan2(s, w) / s
-    return (k * x, k * y, k * z)
-
-
-def _quat_exp(wx: float, wy: float, wz: float) -> tuple[float, float, float, float]:
-    """Unit quaternion of the rotation vector (wx, wy, wz) [rad]."""
-    angle = math.sqrt(wx * wx + wy * wy + wz * wz)
-    if angle < 1e-12:
-        return (0.5 * wx, 0.5 * wy, 0.5 * wz, 1.0)
-    s = math.sin(0.5 * angle) / angle
-    return (s * wx, s * wy, s * wz, math.cos(0.5 * angle))
-
-
-def _quat_normalized(q: tuple[float, ...]) -> tuple[float, float, float, float]:
-    n = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
-    return (q[0] / n, q[1] / n, q[2] / n, q[3] / n)
 
 
 def _solve(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -353,7 +313,7 @@ class JacoArm:
         for _ in range(500):
             self._set_joint_state(q.tolist(), self._zeros6)
             pos, quat = self._ee_link_pose()
-            e = np.concatenate([target_p - pos, _quat_error(target_q, quat)])
+            e = np.concatenate([target_p - pos, quat_error_tuple(target_q, quat)])
             err = float(np.linalg.norm(e))
             if err < 1e-12:
                 break
@@ -366,7 +326,7 @@ class JacoArm:
         self._set_joint_state(q.tolist(), self._zeros6)
         pos, quat = self._ee_link_pose()
         perr = float(np.linalg.norm(pos - target_p))
-        aerr = float(np.linalg.norm(_quat_error(target_q, quat)))
+        aerr = float(np.linalg.norm(quat_error_tuple(target_q, quat)))
         if perr > 1e-6 or aerr > 1e-6 or np.any(q < self._lower) or np.any(q > self._upper):
             raise RuntimeError(
                 "start pose: expected an IK solution within 1e-6 m/rad and joint limits, got "
@@ -600,8 +560,8 @@ class JacoArm:
         rx, ry, rz = self._p_ref
         self._p_ref = (rx + vx * dt, ry + vy * dt, rz + vz * dt)
         if wx != 0.0 or wy != 0.0 or wz != 0.0:
-            self._q_ref = _quat_normalized(
-                _quat_mul(_quat_exp(wx * dt, wy * dt, wz * dt), self._q_ref)
+            self._q_ref = quat_normalized_tuple(
+                quat_multiply_tuple(quat_exp_tuple(wx * dt, wy * dt, wz * dt), self._q_ref)
             )
 
     def _check_period(self, dt: Any) -> tuple[float, int]:
@@ -627,12 +587,12 @@ class JacoArm:
             k = MAX_POSITION_ERROR / n
             ex, ey, ez = ex * k, ey * k, ez * k
             self._p_ref = (px + ex, py + ey, pz + ez)
-        ox, oy, oz = _quat_error(self._q_ref, self._quat)
+        ox, oy, oz = quat_error_tuple(self._q_ref, self._quat)
         n = math.sqrt(ox * ox + oy * oy + oz * oz)
         if n > MAX_ORIENTATION_ERROR:
             k = MAX_ORIENTATION_ERROR / n
             ox, oy, oz = ox * k, oy * k, oz * k
-            self._q_ref = _quat_normalized(_quat_mul(_quat_exp(ox, oy, oz), self._quat))
+            self._q_ref = quat_normalized_tuple(quat_multiply_tuple(quat_exp_tuple(ox, oy, oz), self._quat))
         kp, ko = POSITION_GAIN, ORIENTATION_GAIN
         xdot = np.array(
             [vx + kp * ex, vy + kp * ey, vz + kp * ez, wx + ko * ox, wy + ko * oy, wz + ko * oz]

@@ -23,6 +23,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from sa_qd_assist.core import measures as measures_mod
+from sa_qd_assist.core.quaternion import quat_angle_of_dot
 from sa_qd_assist.core.scenario import Scenario, build_scene
 from sa_qd_assist.core.scene import Scene
 from sa_qd_assist.policies.registry import make_policy
@@ -122,12 +123,6 @@ class EpisodeResult:
         return d
 
 
-def _quat_angle(q1: np.ndarray, q2: np.ndarray) -> float:
-    """Angle [rad] of the rotation between two unit quaternions (xyzw)."""
-    dot = abs(float(np.dot(q1, q2)))
-    return 2.0 * math.acos(min(1.0, dot))
-
-
 def scenario_measures(scenario: Scenario, scene: Scene, collided: bool, *,
                       advance_rule: str = DEFAULT_ADVANCE_RULE) -> dict[str, float]:
     """Every measure defined for ``scenario`` (unclipped): goal_distance (>= 2 goals),
@@ -197,7 +192,7 @@ class Episode:
         for k, (tx, ty, tz) in enumerate(self._targets):
             dx, dy, dz = tx - px, ty - py, tz - pz
             if math.sqrt(dx * dx + dy * dy + dz * dz) <= REACH_DISTANCE and \
-                    _quat_angle(np.array(quat), self._goal.target_quats[k]) <= REACH_ANGLE:
+                    quat_angle_of_dot(np.array(quat), self._goal.target_quats[k]) <= REACH_ANGLE:
                 self.reached = True
                 self.done = True
                 return
@@ -331,17 +326,19 @@ def _loop_floats(ep: Episode, human: Any, policy: Any) -> None:
     """The loop of :func:`run_episode` on Python floats: the same calls as observe ->
     ``human.act`` -> ``policy.act`` -> ``advance``, through their float entries
     (``SimulatedHuman.command``, ``act_floats``, ``advance_floats``), without the (6,) arrays
-    and checks in between; the last belief and commands are recorded once, at the end."""
-    from sa_qd_assist.policies.hindsight import unit_quat
+    and checks in between; the last belief and commands are recorded once, at the end.
+    ``act_floats`` is part of the policy interface (:class:`~sa_qd_assist.policies.base.PolicyBase`
+    derives it from ``act`` for a policy that implements only that)."""
+    from sa_qd_assist.policies.inputs import unit_quat
 
-    arm, isfinite = ep.arm, math.isfinite
+    arm, isfinite, dt = ep.arm, math.isfinite, ep.dt
     r = u = None
     while not ep.done:
         pos, quat = arm.ee_pose_floats()
         if not all(map(isfinite, pos + quat)):  # as SimulatedHuman.act / policy.act check
             raise ValueError(f"ee pose: expected finite values, got {pos} {quat}")
         u = human.command(pos[0], pos[1])
-        r = policy.act_floats(pos, unit_quat(quat), u)
+        r = policy.act_floats(pos, unit_quat(quat), u, dt)
         ep.advance_floats(r)
     if r is not None:
         ep.record_last(r, policy.belief, u)
