@@ -1,25 +1,11 @@
 """Kinova JACO2 6-DOF arm (j2s6s200) in PyBullet, driven by Cartesian velocity commands.
 
-(Over 500 lines on purpose: one class owns one PyBullet connection and its state; the
-kinematic and dynamic modes and the per-tick float path share that state, and splitting
-them would pass the connection and the cached link data between modules.)
-
 World (one ``pybullet.DIRECT`` connection per :class:`JacoArm`; PyBullet world = the robot
-**base frame** of :mod:`sa_qd_assist.core.frame`): a table (box, top at z = 0), the robot base at
-the origin on it, a pool of 3 bottles (cylinders of ``frame.BOTTLE_RADIUS`` x
-``frame.BOTTLE_HEIGHT``) standing on the goal positions (unused ones parked far away), and
-a probe sphere at the obstacle's centre (see :meth:`JacoArm.obstacle_contact`). The table,
-the bottles and the probe are *scenery*: collision group and mask 0, so they never block or
-push the arm (PyBullet's ``getClosestPoints`` ignores the masks, so contacts can still be
-queried). The arm has no self-collision. With nothing colliding, the kinematic and dynamic
-modes move the arm the same way.
-
-End effector = ``j2s6s200_grasp_point``, a fixed link of the shipped URDF: on the hand
-axis, 0.14 m from the ``j2s6s200_link_6`` origin, i.e. 0.02 m behind the upstream
-``j2s6s200_end_effector`` (fingertip level) in the middle of the distal finger pads. Its
-frame: z along the approach direction, y along the finger (closing) axis, so
-``frame.EE_QUAT_XYZW`` (z -> base +X, y -> base +Y) is the gripper pointing forward,
-horizontal, with the fingers closing horizontally.
+**base frame** of :mod:`sa_qd_assist.core.frame`): the robot (:mod:`.arm_model`) at the origin
+on a table, a pool of 3 bottles on the goal positions and a probe sphere at the obstacle's
+centre, all scenery that never collides (:mod:`.arm_scenery`). The arm has no
+self-collision. With nothing colliding, the kinematic and dynamic modes move the arm the same
+way. End effector = ``j2s6s200_grasp_point`` (:data:`~.arm_model.EE_LINK_NAME`).
 
 Control (:meth:`JacoArm.step`): a reference pose integrates the commanded twist (position
 by ``v dt``, orientation by ``exp(w dt)``); each control tick computes
@@ -50,8 +36,6 @@ poses within a process, across processes, and after any other episodes.
 from __future__ import annotations
 
 import math
-import xml.etree.ElementTree as ET
-from pathlib import Path
 from types import TracebackType
 from typing import Any
 
@@ -59,38 +43,24 @@ import numpy as np
 import pybullet
 from numpy.linalg import _umath_linalg
 
-from sa_qd_assist.core import frame
 from sa_qd_assist.core.quaternion import quat_error_tuple, quat_exp_tuple, quat_multiply_tuple, quat_normalized_tuple
+from sa_qd_worker.sim.arm_model import (
+    ASSET_DIR,
+    EE_LINK_NAME,
+    JOINT_NAMES,
+    URDF_PATH,
+    fixed_link_poses,
+    load_robot,
+    moving_link_poses,
+)
+from sa_qd_worker.sim.arm_scenery import HULL_MARGIN, MAX_GOALS, Scenery, add_table, placement_of
+from sa_qd_worker.sim.start_pose import START_SEED, solve_start_pose
 
-__all__ = [
-    "ASSET_DIR",
-    "DLS_DAMPING",
-    "EE_LINK_NAME",
-    "HULL_MARGIN",
-    "JOINT_NAMES",
-    "MAX_GOALS",
-    "MODES",
-    "ORIENTATION_GAIN",
-    "POSITION_GAIN",
-    "START_SEED",
-    "URDF_PATH",
-    "VELOCITY_LIMIT_FRACTION",
-    "JacoArm",
-]
+__all__ = ["ASSET_DIR", "DLS_DAMPING", "EE_LINK_NAME", "HULL_MARGIN", "JOINT_NAMES", "MAX_GOALS", "MODES",
+           "ORIENTATION_GAIN", "POSITION_GAIN", "START_SEED", "URDF_PATH", "VELOCITY_LIMIT_FRACTION", "JacoArm"]
 
 #: Simulation modes.
 MODES: tuple[str, ...] = ("kinematic", "dynamic")
-#: The shipped light description (see its README.md).
-ASSET_DIR: Path = Path(__file__).resolve().parents[1] / "assets" / "j2s6s200"
-URDF_PATH: Path = ASSET_DIR / "j2s6s200.urdf"
-#: Actuated joints, base to wrist.
-JOINT_NAMES: tuple[str, ...] = tuple(f"j2s6s200_joint_{i}" for i in range(1, 7))
-#: The end-effector (grasp point) link.
-EE_LINK_NAME: str = "j2s6s200_grasp_point"
-#: JACO2 joint speed limits [rad/s] used if the URDF gives none: 36 deg/s (1-3), 48 deg/s (4-6).
-DEFAULT_VELOCITY_LIMITS: tuple[float, ...] = tuple(
-    math.radians(d) for d in (36, 36, 36, 48, 48, 48)
-)
 #: Commanded joint speeds are scaled so that max |qdot_i| / limit_i <= this.
 VELOCITY_LIMIT_FRACTION: float = 0.95
 #: Feedback gains on the integrated reference [1/s].
@@ -101,30 +71,8 @@ DLS_DAMPING: float = 0.01
 #: The reference is kept within this distance [m] / angle [rad] of the arm (anti-windup).
 MAX_POSITION_ERROR: float = 0.02
 MAX_ORIENTATION_ERROR: float = 0.2
-#: Seed of the start-pose IK: the elbow-up branch (upper arm forward at shoulder height,
-#: forearm folded back down, hand forward; fingers closing horizontally). Refined at
-#: construction to ``frame.start_position()`` / ``frame.EE_QUAT_XYZW``.
-START_SEED: tuple[float, ...] = (1.527, 1.770, 5.512, 3.089, 0.971, -0.030)
 #: Gravity [m/s^2] (dynamic mode).
 GRAVITY: float = -9.81
-#: Table: box [m], top at z = 0, under the robot base and the goal region.
-TABLE_HALF_EXTENTS: tuple[float, float, float] = (0.6, 0.6, 0.025)
-TABLE_CENTER: tuple[float, float, float] = (0.45, 0.0, -0.025)
-#: Where unused bottles (and nothing else) wait: far from everything [m].
-PARK_POSITIONS: tuple[tuple[float, float, float], ...] = (
-    (50.0, 0.0, -50.0),
-    (52.0, 0.0, -50.0),
-    (54.0, 0.0, -50.0),
-)
-#: Number of bottle bodies.
-MAX_GOALS: int = 3
-#: Radius [m] of the probe sphere standing for the obstacle, and where it waits without one.
-PROBE_RADIUS: float = 0.001
-PROBE_PARK: tuple[float, float, float] = (60.0, 0.0, -50.0)
-#: Collision margin [m] PyBullet gives the URDF's convex hulls (measured in tests/sim/test_arm.py).
-HULL_MARGIN: float = 0.001
-
-_IDENTITY_QUAT = (0.0, 0.0, 0.0, 1.0)
 
 
 def _solve(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -190,61 +138,16 @@ class JacoArm:
             0.0, 0.0, GRAVITY if self._mode == "dynamic" else 0.0, physicsClientId=cid
         )
 
-        table_shape = pybullet.createCollisionShape(
-            pybullet.GEOM_BOX, halfExtents=TABLE_HALF_EXTENTS, physicsClientId=cid
-        )
-        self._table = pybullet.createMultiBody(
-            0.0, table_shape, basePosition=TABLE_CENTER, physicsClientId=cid
-        )
-        self._make_scenery(self._table)
+        self._table = add_table(cid)  # the scenery: the table before the robot, the rest after it
 
-        self._robot = pybullet.loadURDF(
-            str(URDF_PATH),
-            basePosition=(0.0, 0.0, 0.0),
-            useFixedBase=True,
-            flags=pybullet.URDF_USE_INERTIA_FROM_FILE,
-            physicsClientId=cid,
-        )
-        infos = [
-            pybullet.getJointInfo(self._robot, j, physicsClientId=cid)
-            for j in range(pybullet.getNumJoints(self._robot, physicsClientId=cid))
-        ]
-        by_joint = {info[1].decode(): info for info in infos}
-        by_link = {info[12].decode(): info[0] for info in infos}
-        missing = [n for n in JOINT_NAMES if n not in by_joint] + (
-            [] if EE_LINK_NAME in by_link else [EE_LINK_NAME]
-        )
-        if missing:
-            raise RuntimeError(f"{URDF_PATH}: expected joints/links {missing} to exist")
-        self._joints = [int(by_joint[n][0]) for n in JOINT_NAMES]
-        self._root_link = pybullet.getBodyInfo(self._robot, physicsClientId=cid)[0].decode()
-        # (link index, link name, parent link name, attached by a fixed joint) of every link
-        self._links = tuple(
-            (int(info[0]), info[12].decode(),
-             self._root_link if info[16] < 0 else infos[info[16]][12].decode(),
-             info[2] == pybullet.JOINT_FIXED)
-            for info in infos)
-        self._moving_ids = [i for i, _, _, fixed in self._links if not fixed]
-        self._moving_names = [name for _, name, _, fixed in self._links if not fixed]
-        self._ee_link = int(by_link[EE_LINK_NAME])
-        lower = np.array([by_joint[n][8] for n in JOINT_NAMES], dtype=np.float64)
-        upper = np.array([by_joint[n][9] for n in JOINT_NAMES], dtype=np.float64)
-        # PyBullet reports the +-2 pi <limit> of URDF "continuous" joints but does not
-        # enforce it; only "revolute" joints are limited (in both modes).
-        urdf_types = {
-            j.get("name"): j.get("type") for j in ET.parse(URDF_PATH).getroot().iter("joint")
-        }
-        self._limited = np.array(
-            [
-                urdf_types[n] == "revolute" and lo < up
-                for n, lo, up in zip(JOINT_NAMES, lower, upper, strict=True)
-            ]
-        )
-        self._lower = np.where(self._limited, lower, -np.inf)
-        self._upper = np.where(self._limited, upper, np.inf)
-        vlim = np.array([by_joint[n][11] for n in JOINT_NAMES], dtype=np.float64)
-        self._vlim = np.where(vlim > 0.0, vlim, np.array(DEFAULT_VELOCITY_LIMITS))
-        self._forces = [float(by_joint[n][10]) for n in JOINT_NAMES]
+        model = self._model = load_robot(cid)
+        self._robot = model.robot
+        self._joints = model.joints
+        self._root_link = model.root_link
+        self._ee_link = model.ee_link
+        self._limited, self._lower, self._upper = model.limited, model.lower, model.upper
+        self._vlim = model.vlim
+        self._forces = model.forces
         self._limited_idx = [i for i in range(6) if self._limited[i]]
         self._lower_l = self._lower.tolist()
         self._upper_l = self._upper.tolist()
@@ -263,31 +166,7 @@ class JacoArm:
             physicsClientId=cid,
         )
 
-        bottle_shape = pybullet.createCollisionShape(
-            pybullet.GEOM_CYLINDER,
-            radius=frame.BOTTLE_RADIUS,
-            height=frame.BOTTLE_HEIGHT,
-            physicsClientId=cid,
-        )
-        self._bottles = []
-        for park in PARK_POSITIONS[:MAX_GOALS]:
-            body = pybullet.createMultiBody(
-                0.0, bottle_shape, basePosition=park, physicsClientId=cid
-            )
-            self._make_scenery(body)
-            self._bottles.append(body)
-        # The obstacle is represented by a small probe sphere at its centre (see
-        # obstacle_contact): one body for any radius, part of the saved state, only moved.
-        probe_shape = pybullet.createCollisionShape(
-            pybullet.GEOM_SPHERE, radius=PROBE_RADIUS, physicsClientId=cid
-        )
-        self._probe = pybullet.createMultiBody(
-            0.0, probe_shape, basePosition=PROBE_PARK, physicsClientId=cid
-        )
-        self._make_scenery(self._probe)
-        self._obstacle_center: tuple[float, float, float] | None = None
-        self._obstacle_radius = 0.0
-        self._contact_distance = 0.0
+        self._scenery = Scenery(cid)
 
         self._q_start = self._solve_start_pose()
         self._set_joint_state(self._q_start.tolist(), self._zeros6)
@@ -296,43 +175,10 @@ class JacoArm:
         self._saved_state = pybullet.saveState(physicsClientId=cid)
         self._restore()
 
-    def _make_scenery(self, body: int) -> None:
-        """Collision group/mask 0: the body never collides (queries still work)."""
-        pybullet.setCollisionFilterGroupMask(body, -1, 0, 0, physicsClientId=self._cid)
-
     def _solve_start_pose(self) -> np.ndarray:
-        """Joint angles (6,) [rad] putting the grasp point at the start pose (from START_SEED).
-
-        Damped Newton iterations on the pose error (position and rotation vector), steps
-        limited to 0.2 rad; revolute joints wrapped into their limits by 2 pi.
-        """
-        target_p = frame.start_position()
-        target_q = tuple(float(v) for v in frame.EE_QUAT_XYZW)
-        q = np.array(START_SEED, dtype=np.float64)
-        err = math.inf
-        for _ in range(500):
-            self._set_joint_state(q.tolist(), self._zeros6)
-            pos, quat = self._ee_link_pose()
-            e = np.concatenate([target_p - pos, quat_error_tuple(target_q, quat)])
-            err = float(np.linalg.norm(e))
-            if err < 1e-12:
-                break
-            jac = self._jacobian(q.tolist())
-            dq = jac.T @ np.linalg.solve(jac @ jac.T + 1e-8 * np.eye(6), e)
-            q = q + dq * min(1.0, 0.2 / float(np.max(np.abs(dq))))
-        q = np.where(self._limited & (q < self._lower), q + 2 * np.pi, q)
-        q = np.where(self._limited & (q > self._upper), q - 2 * np.pi, q)
-        q = np.where(self._limited, q, np.remainder(q + np.pi, 2 * np.pi) - np.pi)
-        self._set_joint_state(q.tolist(), self._zeros6)
-        pos, quat = self._ee_link_pose()
-        perr = float(np.linalg.norm(pos - target_p))
-        aerr = float(np.linalg.norm(quat_error_tuple(target_q, quat)))
-        if perr > 1e-6 or aerr > 1e-6 or np.any(q < self._lower) or np.any(q > self._upper):
-            raise RuntimeError(
-                "start pose: expected an IK solution within 1e-6 m/rad and joint limits, got "
-                f"position error {perr:.3g} m, angle error {aerr:.3g} rad, q = {q.tolist()}"
-            )
-        return q
+        """Joint angles (6,) [rad] putting the grasp point at the start pose (see :mod:`.start_pose`)."""
+        return solve_start_pose(self._set_joint_state, self._ee_link_pose, self._jacobian,
+                                self._limited, self._lower, self._upper)
 
     # ------------------------------------------------------------------ low level
     # Per-tick state is kept in Python floats (lists/tuples): on 3- and 6-vectors that is
@@ -458,47 +304,9 @@ class JacoArm:
             RuntimeError: after close().
         """
         self._check_open()
-        goals = tuple(scene.goals)
-        if len(goals) > MAX_GOALS:
-            raise ValueError(f"scene.goals: expected at most {MAX_GOALS} goals, got {len(goals)}")
-        bottle_pos = []
-        for i, goal in enumerate(goals):
-            p = np.asarray(goal.position, dtype=np.float64)
-            if p.shape != (3,) or not np.all(np.isfinite(p)):
-                raise ValueError(
-                    f"scene.goals[{i}].position: expected a finite (3,) array, got {p!r}"
-                )
-            bottle_pos.append((float(p[0]), float(p[1]), float(p[2]) + 0.5 * frame.BOTTLE_HEIGHT))
-        center = getattr(scene, "obstacle_center", None)
-        radius = 0.0
-        if center is not None:
-            c = np.asarray(center, dtype=np.float64)
-            if c.shape != (3,) or not np.all(np.isfinite(c)):
-                raise ValueError(
-                    f"scene.obstacle_center: expected a finite (3,) array or None, got {c!r}"
-                )
-            radius = float(scene.obstacle_radius)
-            if not (math.isfinite(radius) and radius > 0.0):
-                raise ValueError(
-                    f"scene.obstacle_radius: expected a finite value > 0, got {radius}"
-                )
-            center = (float(c[0]), float(c[1]), float(c[2]))
-
+        placement = placement_of(scene)  # checked before anything moves
         self._restore()
-        for k, body in enumerate(self._bottles):
-            pos = bottle_pos[k] if k < len(bottle_pos) else PARK_POSITIONS[k]
-            pybullet.resetBasePositionAndOrientation(
-                body, pos, _IDENTITY_QUAT, physicsClientId=self._cid
-            )
-        self._obstacle_center = center
-        self._obstacle_radius = radius
-        self._contact_distance = self._obstacle_radius - PROBE_RADIUS - HULL_MARGIN
-        pybullet.resetBasePositionAndOrientation(
-            self._probe,
-            center if center is not None else PROBE_PARK,
-            _IDENTITY_QUAT,
-            physicsClientId=self._cid,
-        )
+        self._scenery.place(placement)
 
     def step(self, twist: np.ndarray, dt: float) -> None:
         """Track a Cartesian velocity command of the grasp point for one control period.
@@ -633,36 +441,17 @@ class JacoArm:
         return self._root_link
 
     def fixed_links(self) -> list[tuple[str, str, tuple[float, ...], tuple[float, ...]]]:
-        """Every link attached to its parent by a fixed joint, with its constant pose in the
-        parent's frame (from PyBullet's link states at the current joint state):
-        ``[(parent name, link name, (x, y, z) [m], (x, y, z, w)), ...]``."""
+        """Every link attached by a fixed joint, with its pose in its parent's frame:
+        ``[(parent name, link name, (x, y, z) [m], (x, y, z, w)), ...]`` (:func:`.arm_model.fixed_link_poses`)."""
         self._check_open()
-        ids = {name: i for i, name, _, _ in self._links}
-        out = []
-        for i, name, parent, fixed in self._links:
-            if not fixed:
-                continue
-            child = self._link_frame(i)
-            base = ((0.0, 0.0, 0.0), _IDENTITY_QUAT) if parent == self._root_link else self._link_frame(ids[parent])
-            inv = pybullet.invertTransform(base[0], base[1], physicsClientId=self._cid)
-            pos, quat = pybullet.multiplyTransforms(inv[0], inv[1], child[0], child[1], physicsClientId=self._cid)
-            out.append((parent, name, tuple(pos), tuple(quat)))
-        return out
-
-    def _link_frame(self, index: int) -> tuple[tuple[float, ...], tuple[float, ...]]:
-        st = pybullet.getLinkState(self._robot, index, computeForwardKinematics=1, physicsClientId=self._cid)
-        return tuple(st[4]), tuple(st[5])
+        return fixed_link_poses(self._cid, self._model)
 
     def link_poses(self) -> list[tuple[str, tuple[float, ...], tuple[float, ...]]]:
-        """Pose of every link moved by a joint (not the fixed ones, see :meth:`fixed_links`)
-        in the base frame, from PyBullet's link states (URDF link frames) of the current
-        joint state: ``[(link name, (x, y, z) [m], (x, y, z, w)), ...]``, base to wrist.
-        Read-only (forward kinematics, as every :meth:`step` computes for the grasp
-        point): calling it never changes the episode."""
+        """Base-frame pose of every link moved by a joint, base to wrist: ``[(link name, (x, y, z)
+        [m], (x, y, z, w)), ...]``. Read-only (forward kinematics, as every :meth:`step` computes
+        for the grasp point): calling it never changes the episode."""
         self._check_open()
-        states = pybullet.getLinkStates(self._robot, self._moving_ids, computeForwardKinematics=1,
-                                        physicsClientId=self._cid)
-        return [(name, st[4], st[5]) for name, st in zip(self._moving_names, states, strict=True)]
+        return moving_link_poses(self._cid, self._model)
 
     def obstacle_contact(self, *, ee_only: bool = False) -> bool:
         """True if the arm touches or penetrates the obstacle sphere (False without obstacle).
@@ -681,20 +470,7 @@ class JacoArm:
                 assistance policies model it).
         """
         self._check_open()
-        c = self._obstacle_center
-        if c is None:
-            return False
-        pos = self._pos
-        d2 = (pos[0] - c[0]) ** 2 + (pos[1] - c[1]) ** 2 + (pos[2] - c[2]) ** 2
-        if d2 <= self._obstacle_radius * self._obstacle_radius:
-            return True
-        if ee_only:
-            return False
-        return bool(
-            pybullet.getClosestPoints(
-                self._robot, self._probe, self._contact_distance, physicsClientId=self._cid
-            )
-        )
+        return self._scenery.obstacle_contact(self._robot, self._pos, ee_only=ee_only)
 
     def close(self) -> None:
         """Disconnect the PyBullet client (idempotent)."""

@@ -239,7 +239,7 @@ def test_bottles_placed_and_parked(arm):
     scene = make_scene(2)
     arm.reset(scene)
     cid = arm.client_id
-    for k, body in enumerate(arm._bottles):
+    for k, body in enumerate(arm._scenery.bottles):
         pos, _ = pybullet.getBasePositionAndOrientation(body, physicsClientId=cid)
         if k < 2:
             expected = scene.goals[k].position + np.array([0.0, 0.0, frame.BOTTLE_HEIGHT / 2])
