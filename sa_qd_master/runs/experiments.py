@@ -28,7 +28,6 @@ table per experiment; ``sa-qd experiment resume <out>`` runs exactly those trial
 from __future__ import annotations
 
 import contextlib
-import logging
 import sys
 import time
 from collections.abc import Callable, Iterator, Mapping, Sequence
@@ -59,9 +58,8 @@ from sa_qd_master.runs.experiment_plan import (
     space_label,
     write_plan,
 )
+from sa_qd_master.runs.run_archive import load_run_archive  # also imported from here (report/discovery.py)
 from sa_qd_master.runs.run_dir import RunDir, RunDirLockedError
-
-_LOG = logging.getLogger(__name__)
 
 #: The plan's names, re-exported: callers use this module as the one entry to experiments.
 __all__ = [
@@ -160,25 +158,6 @@ def trial_metrics(run_dir: str | Path) -> dict[str, float]:
     archive = load_run_archive(rd)
     return {"coverage": coverage(archive), "qd_score": qd_score(archive), "num_elites": float(len(archive)),
             "evaluations": float(len(read_ids(rd.log_path)))}
-
-
-def load_run_archive(rd: RunDir, config: RunConfig | None = None) -> Any:
-    """A run's archive from data only: ``archive.npz``, else (an older run with only
-    ``archive.pkl``, never unpickled; or a damaged npz) its log replayed into a fresh search."""
-    from sa_qd_master.runs.evaluation_record import read_records
-    from sa_qd_master.runs.search_loop import rebuild_search
-    from sa_qd_master.search.archive import load_archive
-
-    config = config or rd.load_config()
-    if rd.archive_path.exists():
-        try:
-            return load_archive(rd.archive_path, config.make_space())
-        except ValueError as exc:
-            _LOG.warning("%s; rebuilding the archive from %s", exc, rd.LOG)
-    else:
-        _LOG.warning("%s: no %s%s; rebuilding the archive from %s", rd.path, rd.archive_path.name,
-                     " (an older version's archive.pkl is never unpickled)" if rd.legacy_pickles else "", rd.LOG)
-    return rebuild_search(config, read_records(rd.log_path)).archive
 
 
 @contextlib.contextmanager

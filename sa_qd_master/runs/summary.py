@@ -63,7 +63,7 @@ def write_summary(run_dir: str | Path, out: str | Path) -> Path:
         FileNotFoundError: ``run_dir`` has no config or log.
         ValueError: the log is damaged.
     """
-    from sa_qd_master.runs.experiments import load_run_archive
+    from sa_qd_master.runs.run_archive import load_run_archive
     from sa_qd_master.search.archive import make_archive, save_archive
 
     rd = RunDir(run_dir)
