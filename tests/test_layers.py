@@ -1,7 +1,8 @@
 """One direction of dependency: every module's imports checked against the layer table.
 
-Layers, lowest first; a module may import its own layer and the layers below it, and,
-within a layer, its own package or one to its left in :data:`PACKAGES`. Layers below the
+Layers, lowest first; a module may import its own layer and the layers below it, and, in
+any layer, its own package or one to its left in :data:`PACKAGES` (never one to its right:
+no assist module imports the worker or the master, no worker module imports the master). Layers below the
 ROS shell import no ROS (rclpy, message packages, rosbags); this is read from the source
 (every ``import``, lazy ones inside functions included), so it needs no ROS install.
 """
@@ -86,7 +87,7 @@ def violations(source: str, module: str) -> list[str]:
         if theirs > mine:
             found.append(f"{module}:{line} imports {imp}: layer {LAYERS[mine][0]} may not import "
                          f"layer {LAYERS[theirs][0]}")
-        elif theirs == mine and PACKAGES.index(top) > my_pkg:
+        elif PACKAGES.index(top) > my_pkg:
             found.append(f"{module}:{line} imports {imp}: {PACKAGES[my_pkg]} may not import {top}")
     return found
 
@@ -114,6 +115,11 @@ def test_imports_follow_the_layers(path):
     ("sa_qd_worker.sim.episode", "def f():\n    import rclpy\n", "(ROS) below the ROS shell"),
     ("sa_qd_assist.ros.conversions", "from sa_qd_worker.ros import bag\n", "sa_qd_assist may not import"),
     ("sa_qd_master.search.spaces", "from ..runs import config\n", "layer search may not import"),
+    # against the package direction from a higher layer (its layer rule alone would allow them)
+    ("sa_qd_assist.ros.assistance_node", "from sa_qd_master.runs import config\n", "sa_qd_assist may not import"),
+    ("sa_qd_worker.cli.worker", "def f():\n    from sa_qd_master.runs.config import RunConfig\n",
+     "sa_qd_worker may not import"),
+    ("sa_qd_assist.ros.ros_common", "import sa_qd_worker.sim.episode\n", "sa_qd_assist may not import"),
 ])
 def test_a_wrong_way_import_is_reported(module, source, expected):
     found = violations(source, module)

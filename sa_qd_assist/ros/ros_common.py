@@ -1,8 +1,8 @@
 """What every sa-qd node shares: topic names, QoS profiles, the spin/shutdown pattern.
 
-Topic names are relative (see docs/topics.md), so a node started in the namespace
-``/sa_qd/workers/<id>`` uses ``/sa_qd/workers/<id>/ee_pose`` and ``--ros-args -r`` remaps
-any of them.
+Topic names are relative (see docs/topics.md), so a node started in a worker's namespace
+(``/sa_qd/workers/<id>``, :mod:`sa_qd_worker.ros.worker_names`) uses
+``/sa_qd/workers/<id>/ee_pose`` and ``--ros-args -r`` remaps any of them.
 """
 
 from __future__ import annotations
@@ -18,7 +18,6 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 __all__ = [
-    "DEFAULT_WORKER_NS",
     "EXECUTOR_ENV",
     "LATCHED_QOS",
     "LOCKSTEP_QOS",
@@ -32,7 +31,6 @@ __all__ = [
     "steady_clock",
     "subscription",
     "watch_parent",
-    "worker_namespace",
 ]
 
 #: Relative topic names of the contract (key -> name). Remap with ``-r name:=other``.
@@ -55,9 +53,6 @@ TOPICS: dict[str, str] = {
     "user_sim": "sim_user/cmd_vel",    # geometry_msgs/Twist (simulated human -> arm, relayed on user_cmd)
 }
 
-#: Namespace prefix of worker ``<id>``: its service is ``<prefix>/<id>/evaluate``.
-DEFAULT_WORKER_NS = "/sa_qd/workers"
-
 #: Lockstep topics: reliable, deep history (no command may be dropped).
 LOCKSTEP_QOS = QoSProfile(depth=1000, history=HistoryPolicy.KEEP_LAST,
                           reliability=ReliabilityPolicy.RELIABLE,
@@ -73,29 +68,6 @@ SERVICE_QOS = QoSProfile(depth=1000, history=HistoryPolicy.KEEP_LAST,
 
 #: Environment variable: a child node exits when its parent (this pid) is gone.
 PARENT_PID_ENV = "SA_QD_PARENT_PID"
-
-
-def worker_namespace(worker_id: str, prefix: str = DEFAULT_WORKER_NS) -> str:
-    """``/sa_qd/workers/<id>``.
-
-    Raises:
-        ValueError: an id that is not a valid ROS name token (letters, digits, ``_``;
-            not starting with a digit).
-    """
-    if not _is_token(worker_id):
-        raise ValueError(f"worker id: expected ASCII letters, digits and '_' (not starting with a "
-                         f"digit, at most 64), got {worker_id!r}")
-    tokens = prefix.strip("/").split("/")
-    if not prefix.startswith("/") or not all(_is_token(t) for t in tokens):
-        raise ValueError(f"prefix: expected an absolute ROS namespace such as {DEFAULT_WORKER_NS} (ASCII "
-                         f"letters, digits and '_' between '/'), got {prefix!r}")
-    return f"{prefix.rstrip('/')}/{worker_id}"
-
-
-def _is_token(name: str) -> bool:
-    """A ROS name token: ASCII letters, digits, '_', not starting with a digit, 1..64 long."""
-    return (0 < len(name) <= 64 and (name[0].isascii() and (name[0].isalpha() or name[0] == "_"))
-            and all(c.isascii() and (c.isalnum() or c == "_") for c in name))
 
 
 def publisher(node: Node, msg_type: type, key: str, qos: QoSProfile):

@@ -134,7 +134,7 @@ class WorkerStack:
                  bag_dir: Path | None = None, sim: str = "kinematic", ros_args: list[str] | None = None,
                  prefix: str | None = None, executor: str = DEFAULT_EXECUTOR, contract: str = "sa_qd",
                  stepping: str = "sim-time", user_stamped: bool = False, robot_stamped: bool = False) -> None:
-        from sa_qd_assist.ros.ros_common import DEFAULT_WORKER_NS, worker_namespace
+        from sa_qd_worker.ros.worker_names import DEFAULT_WORKER_NS, worker_namespace
 
         if assist not in ASSIST_CHOICES:
             raise ValueError(f"assist: expected one of {', '.join(ASSIST_CHOICES)}, got {assist!r}")

@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from sa_qd_assist.ros.ros_common import worker_namespace
 from sa_qd_worker.cli.worker import LEASE_PROFILE, default_worker_id, use_short_lease
+from sa_qd_worker.ros.worker_names import worker_namespace
 
 
 def test_default_id_from_hostname_and_pid():
