@@ -1,7 +1,13 @@
 #!/usr/bin/env bash
-# The sa-qd test command: set up if needed, lint, then the whole test suite.
-# Extra arguments go to pytest (e.g. scripts/test.sh -k arm -x).
+# The sa-qd test command: set up if needed, lint, then the whole test suite (what CI runs).
+# --fast (first argument): the edit-run loop, without the tests marked slow and the ROS
+# process tests (marked ros). Other arguments go to pytest (e.g. scripts/test.sh -k arm -x).
 set -euo pipefail
+SELECT=()
+if [ "${1:-}" = "--fast" ]; then
+  shift
+  SELECT=(-m "not slow and not ros")
+fi
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 VENV="${SA_QD_VENV:-$ROOT/.venv}"
 "$ROOT/scripts/setup.sh"
@@ -11,7 +17,7 @@ echo "[test] ruff"
 REPORT="$(mktemp -d)/junit.xml"
 echo "[test] pytest"
 set +e
-"$VENV/bin/python" -m pytest -p no:cacheprovider --junitxml="$REPORT" "$@"
+"$VENV/bin/python" -m pytest -p no:cacheprovider --junitxml="$REPORT" ${SELECT[@]+"${SELECT[@]}"} "$@"
 rc=$?
 set -e
 if [ $rc -ne 0 ]; then

@@ -8,7 +8,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from test_toy_evaluators import fails_on_odd, toy_evaluate  # stdlib-only: spawned workers import it
+from toy_evaluators import fails_on_odd, toy_evaluate  # stdlib-only: spawned workers import it
 
 from sa_qd_master.runs.config import RunConfig
 from sa_qd_master.runs.evaluator import EvalOutcome, Evaluator
