@@ -129,3 +129,68 @@ def test_a_wrong_way_import_is_reported(module, source, expected):
 def test_a_right_way_import_passes():
     assert violations("from sa_qd_assist.core.scenario import Scenario\nimport numpy\n",
                       "sa_qd_master.runs.config") == []
+
+
+def import_graph() -> dict[str, set[str]]:
+    """Module -> the modules of ours it imports (lazy imports included; package ``__init__``s left out)."""
+    mods = {module_name(p): p for p in MODULES if p.name != "__init__.py"}
+    graph = {}
+    for m, p in mods.items():
+        deps = set()
+        for _, imp in imports_of(p.read_text(), m):
+            while imp and imp not in mods:
+                imp = imp.rpartition(".")[0]
+            if imp and imp != m:
+                deps.add(imp)
+        graph[m] = deps
+    return graph
+
+
+def cycles(graph: dict[str, set[str]]) -> list[list[str]]:
+    """The strongly connected components of more than one module (Tarjan, iterative)."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    on_stack: set[str] = set()
+    out = []
+    for root in sorted(graph):
+        if root in index:
+            continue
+        work = [(root, iter(sorted(graph[root])))]
+        index[root] = low[root] = len(index)
+        stack.append(root)
+        on_stack.add(root)
+        while work:
+            v, children = work[-1]
+            w = next(children, None)
+            if w is not None:
+                if w not in index:
+                    index[w] = low[w] = len(index)
+                    stack.append(w)
+                    on_stack.add(w)
+                    work.append((w, iter(sorted(graph.get(w, ())))))
+                elif w in on_stack:
+                    low[v] = min(low[v], index[w])
+                continue
+            work.pop()
+            if work:
+                low[work[-1][0]] = min(low[work[-1][0]], low[v])
+            if low[v] == index[v]:
+                comp = []
+                while True:
+                    w = stack.pop()
+                    on_stack.discard(w)
+                    comp.append(w)
+                    if w == v:
+                        break
+                if len(comp) > 1:
+                    out.append(sorted(comp))
+    return out
+
+
+def test_no_import_circle():
+    assert cycles(import_graph()) == []
+
+
+def test_an_import_circle_is_found():
+    assert cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
