@@ -53,11 +53,20 @@ from sa_qd_worker.sim.arm_model import (
     load_robot,
     moving_link_poses,
 )
-from sa_qd_worker.sim.arm_scenery import HULL_MARGIN, MAX_GOALS, Scenery, add_table, placement_of
+from sa_qd_worker.sim.arm_scenery import (  # TABLE_*: still imported from here by ros/viz.py
+    HULL_MARGIN,
+    MAX_GOALS,
+    TABLE_CENTER,
+    TABLE_HALF_EXTENTS,
+    Scenery,
+    add_table,
+    placement_of,
+)
 from sa_qd_worker.sim.start_pose import START_SEED, solve_start_pose
 
 __all__ = ["ASSET_DIR", "DLS_DAMPING", "EE_LINK_NAME", "HULL_MARGIN", "JOINT_NAMES", "MAX_GOALS", "MODES",
-           "ORIENTATION_GAIN", "POSITION_GAIN", "START_SEED", "URDF_PATH", "VELOCITY_LIMIT_FRACTION", "JacoArm"]
+           "ORIENTATION_GAIN", "POSITION_GAIN", "START_SEED", "TABLE_CENTER", "TABLE_HALF_EXTENTS", "URDF_PATH",
+           "VELOCITY_LIMIT_FRACTION", "JacoArm"]
 
 #: Simulation modes.
 MODES: tuple[str, ...] = ("kinematic", "dynamic")
@@ -454,16 +463,9 @@ class JacoArm:
         return moving_link_poses(self._cid, self._model)
 
     def obstacle_contact(self, *, ee_only: bool = False) -> bool:
-        """True if the arm touches or penetrates the obstacle sphere (False without obstacle).
-
-        Contact = some link's collision hulls (fingers included) come within the obstacle
-        radius R of its centre, or the grasp point itself does (it lies between the open
-        fingers, outside every hull). The hull test is PyBullet ``getClosestPoints`` between
-        the robot and a probe sphere of ``PROBE_RADIUS`` at the centre with the threshold
-        ``R - PROBE_RADIUS - HULL_MARGIN`` (PyBullet reports hull distances less the hulls'
-        collision margin), i.e. exact for the convex hulls. Note the open fingertips stand
-        0.10 m either side of the hand axis, 2.5 cm ahead of the grasp point, so a sphere
-        passed closely is often touched by a finger first.
+        """True if the arm touches or penetrates the obstacle sphere (False without obstacle):
+        a link's collision hulls (fingers included) or the grasp point come within its radius
+        of its centre (:meth:`.arm_scenery.Scenery.obstacle_contact`, exact for the hulls).
 
         Args:
             ee_only: test the grasp point only (the end effector as a point, as the

@@ -151,8 +151,17 @@ class Scenery:
 
     def obstacle_contact(self, robot: int, pos: tuple[float, ...], *, ee_only: bool = False) -> bool:
         """True if the grasp point at ``pos`` (3-tuple [m]) or, unless ``ee_only``, a hull of
-        ``robot`` touches the obstacle sphere (False without one); see
-        :meth:`sa_qd_worker.sim.arm.JacoArm.obstacle_contact`."""
+        ``robot`` touches the obstacle sphere (False without one).
+
+        Contact = some link's collision hulls (fingers included) come within the obstacle
+        radius R of its centre, or the grasp point itself does (it lies between the open
+        fingers, outside every hull). The hull test is PyBullet ``getClosestPoints`` between
+        the robot and a probe sphere of ``PROBE_RADIUS`` at the centre with the threshold
+        ``R - PROBE_RADIUS - HULL_MARGIN`` (PyBullet reports hull distances less the hulls'
+        collision margin), i.e. exact for the convex hulls. Note the open fingertips stand
+        0.10 m either side of the hand axis, 2.5 cm ahead of the grasp point, so a sphere
+        passed closely is often touched by a finger first.
+        """
         c = self.obstacle_center
         if c is None:
             return False

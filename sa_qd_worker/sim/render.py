@@ -21,7 +21,7 @@ import numpy as np
 import pybullet
 
 from sa_qd_assist.core import frame
-from sa_qd_worker.sim import arm as arm_module
+from sa_qd_worker.sim import arm_model, arm_scenery
 from sa_qd_worker.sim.robot_description import visual_urdf
 
 __all__ = ["VIDEO_FORMATS", "EpisodeRenderer", "VideoError", "write_video"]
@@ -53,7 +53,7 @@ class EpisodeRenderer:
         self._cid = cid = pybullet.connect(pybullet.DIRECT)
         with tempfile.TemporaryDirectory() as tmp:
             urdf = Path(tmp) / "arm.urdf"
-            urdf.write_text(visual_urdf(str(arm_module.ASSET_DIR.resolve()) + "/"))
+            urdf.write_text(visual_urdf(str(arm_model.ASSET_DIR.resolve()) + "/"))
             self._robot = pybullet.loadURDF(str(urdf), useFixedBase=True, physicsClientId=cid)
         joints = {pybullet.getJointInfo(self._robot, j, physicsClientId=cid)[1].decode(): j
                   for j in range(pybullet.getNumJoints(self._robot, physicsClientId=cid))}
@@ -63,8 +63,8 @@ class EpisodeRenderer:
             vis = pybullet.createVisualShape(shape, rgbaColor=list(rgba), physicsClientId=cid, **kw)
             return pybullet.createMultiBody(0.0, -1, vis, basePosition=list(pos), physicsClientId=cid)
 
-        body(pybullet.GEOM_BOX, arm_module.TABLE_CENTER, (0.75, 0.62, 0.45, 1),
-             halfExtents=arm_module.TABLE_HALF_EXTENTS)
+        body(pybullet.GEOM_BOX, arm_scenery.TABLE_CENTER, (0.75, 0.62, 0.45, 1),
+             halfExtents=arm_scenery.TABLE_HALF_EXTENTS)
         self._bottles = []
         for i, goal in enumerate(scene.goals):
             x, y, z = (float(v) for v in goal.position)
