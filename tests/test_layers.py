@@ -1,7 +1,8 @@
 """One direction of dependency: every module's imports checked against the layer table.
 
-Layers, lowest first; a module may import its own layer and the layers below it, and,
-within a layer, its own package or one to its left in :data:`PACKAGES`. Layers below the
+Layers, lowest first; a module may import its own layer and the layers below it, and, in
+any layer, its own package or one to its left in :data:`PACKAGES` (never one to its right:
+no assist module imports the worker or the master, no worker module imports the master). Layers below the
 ROS shell import no ROS (rclpy, message packages, rosbags); this is read from the source
 (every ``import``, lazy ones inside functions included), so it needs no ROS install.
 """
@@ -86,7 +87,7 @@ def violations(source: str, module: str) -> list[str]:
         if theirs > mine:
             found.append(f"{module}:{line} imports {imp}: layer {LAYERS[mine][0]} may not import "
                          f"layer {LAYERS[theirs][0]}")
-        elif theirs == mine and PACKAGES.index(top) > my_pkg:
+        elif PACKAGES.index(top) > my_pkg:
             found.append(f"{module}:{line} imports {imp}: {PACKAGES[my_pkg]} may not import {top}")
     return found
 
@@ -114,6 +115,11 @@ def test_imports_follow_the_layers(path):
     ("sa_qd_worker.sim.episode", "def f():\n    import rclpy\n", "(ROS) below the ROS shell"),
     ("sa_qd_assist.ros.conversions", "from sa_qd_worker.ros import bag\n", "sa_qd_assist may not import"),
     ("sa_qd_master.search.spaces", "from ..runs import config\n", "layer search may not import"),
+    # against the package direction from a higher layer (its layer rule alone would allow them)
+    ("sa_qd_assist.ros.assistance_node", "from sa_qd_master.runs import config\n", "sa_qd_assist may not import"),
+    ("sa_qd_worker.cli.worker", "def f():\n    from sa_qd_master.runs.config import RunConfig\n",
+     "sa_qd_worker may not import"),
+    ("sa_qd_assist.ros.ros_common", "import sa_qd_worker.sim.episode\n", "sa_qd_assist may not import"),
 ])
 def test_a_wrong_way_import_is_reported(module, source, expected):
     found = violations(source, module)
@@ -123,3 +129,68 @@ def test_a_wrong_way_import_is_reported(module, source, expected):
 def test_a_right_way_import_passes():
     assert violations("from sa_qd_assist.core.scenario import Scenario\nimport numpy\n",
                       "sa_qd_master.runs.config") == []
+
+
+def import_graph() -> dict[str, set[str]]:
+    """Module -> the modules of ours it imports (lazy imports included; package ``__init__``s left out)."""
+    mods = {module_name(p): p for p in MODULES if p.name != "__init__.py"}
+    graph = {}
+    for m, p in mods.items():
+        deps = set()
+        for _, imp in imports_of(p.read_text(), m):
+            while imp and imp not in mods:
+                imp = imp.rpartition(".")[0]
+            if imp and imp != m:
+                deps.add(imp)
+        graph[m] = deps
+    return graph
+
+
+def cycles(graph: dict[str, set[str]]) -> list[list[str]]:
+    """The strongly connected components of more than one module (Tarjan, iterative)."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    on_stack: set[str] = set()
+    out = []
+    for root in sorted(graph):
+        if root in index:
+            continue
+        work = [(root, iter(sorted(graph[root])))]
+        index[root] = low[root] = len(index)
+        stack.append(root)
+        on_stack.add(root)
+        while work:
+            v, children = work[-1]
+            w = next(children, None)
+            if w is not None:
+                if w not in index:
+                    index[w] = low[w] = len(index)
+                    stack.append(w)
+                    on_stack.add(w)
+                    work.append((w, iter(sorted(graph.get(w, ())))))
+                elif w in on_stack:
+                    low[v] = min(low[v], index[w])
+                continue
+            work.pop()
+            if work:
+                low[work[-1][0]] = min(low[work[-1][0]], low[v])
+            if low[v] == index[v]:
+                comp = []
+                while True:
+                    w = stack.pop()
+                    on_stack.discard(w)
+                    comp.append(w)
+                    if w == v:
+                        break
+                if len(comp) > 1:
+                    out.append(sorted(comp))
+    return out
+
+
+def test_no_import_circle():
+    assert cycles(import_graph()) == []
+
+
+def test_an_import_circle_is_found():
+    assert cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
