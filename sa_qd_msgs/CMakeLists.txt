@@ -17,6 +17,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/EvaluationResult.msg"
   "msg/EpisodeStart.msg"
   "msg/EpisodeAck.msg"
+  "msg/SteppingRecord.msg"
   "srv/EvaluateScenario.srv"
   DEPENDENCIES std_msgs geometry_msgs
 )

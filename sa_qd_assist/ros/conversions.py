@@ -131,17 +131,40 @@ def standard_period_ns(rate_hz: float) -> int:
 
 
 def goals_pose_array(scene: Scene, ns: int, frame_id: str = BASE_FRAME) -> PoseArray:
+    """``geometry_msgs/PoseArray`` with one pose per goal, in scenario order (pose i is goal
+    i): the goal's first grasp target (position and orientation), stamp ``ns``. Every grasp
+    target is in :func:`grasp_poses_array`."""
+    m = PoseArray()
+    m.header.stamp = ns_to_time(ns)
+    m.header.frame_id = frame_id
+    for goal in scene.goals:
+        m.poses.append(_pose(goal.targets[0], goal.target_quats[0]))
+    return m
+
+
+def grasp_poses_array(scene: Scene, ns: int, frame_id: str = BASE_FRAME) -> PoseArray:
     """``geometry_msgs/PoseArray`` of every goal's grasp targets, goal by goal in scenario
-    order (one target per goal for the JACO2 scenes: pose i is goal i), stamp ``ns``."""
+    order: goal i's are poses ``[i * K, (i + 1) * K)``, ``K = len(poses) // len(goals)`` (one
+    position, K orientations; K = 1, or 3 in the obstacle space), stamp ``ns``.
+
+    Raises:
+        ValueError: the goals do not all have the same number of grasp targets.
+    """
+    counts = {len(goal.targets) for goal in scene.goals}
+    if len(counts) > 1:
+        raise ValueError(f"grasp_poses: every goal needs the same number of grasp targets, got {sorted(counts)}")
     m = PoseArray()
     m.header.stamp = ns_to_time(ns)
     m.header.frame_id = frame_id
     for goal in scene.goals:
         for target, quat in zip(goal.targets, goal.target_quats, strict=True):
-            m.poses.append(Pose(
-                position=Point(x=float(target[0]), y=float(target[1]), z=float(target[2])),
-                orientation=Quaternion(x=float(quat[0]), y=float(quat[1]), z=float(quat[2]), w=float(quat[3]))))
+            m.poses.append(_pose(target, quat))
     return m
+
+
+def _pose(target: np.ndarray, quat: np.ndarray) -> Pose:
+    return Pose(position=Point(x=float(target[0]), y=float(target[1]), z=float(target[2])),
+                orientation=Quaternion(x=float(quat[0]), y=float(quat[1]), z=float(quat[2]), w=float(quat[3])))
 
 
 def pose_msg(pos: np.ndarray, quat: np.ndarray, ns: int, frame_id: str = BASE_FRAME) -> PoseStamped:
@@ -321,10 +344,12 @@ def measures_msg(result: Mapping[str, Any]) -> sa_msg.Measures:
 
 def result_msg(result: Mapping[str, Any] | None, *, ok: bool, error: str = "", run_id: str = "",
                evaluation_id: int = 0, bag_path: str = "", worker_id: str = "",
-               policy: str = "", sim: str = "", rate_hz: float = 0.0) -> sa_msg.EvaluationResult:
+               policy: str = "", sim: str = "", rate_hz: float = 0.0,
+               stepping: Mapping[str, int] | None = None) -> sa_msg.EvaluationResult:
     """An ``EvaluationResult`` (the bag's last message; ``EvaluateScenario.Response.result``)
     from a result dict (keys :data:`RESULT_KEYS`; None when it failed). ``policy``, ``sim`` and
-    ``rate_hz`` are the fallbacks for a failed evaluation (a result dict's own values win)."""
+    ``rate_hz`` are the fallbacks for a failed evaluation (a result dict's own values win);
+    ``stepping`` the episode's stepping record (``SteppingRecord`` fields), failed or not."""
     m = sa_msg.EvaluationResult()
     m.ok = bool(ok)
     m.error = str(error)
@@ -346,6 +371,8 @@ def result_msg(result: Mapping[str, Any] | None, *, ok: bool, error: str = "", r
         m.sim = str(result.get("sim", ""))
         m.rate_hz = float(result.get("rate_hz", 0.0))
         m.advance_rule = str(result.get("advance_rule", ""))
+    for key, value in dict(stepping or {}).items():
+        setattr(m.stepping, key, int(value))
     return m
 
 
@@ -371,5 +398,11 @@ def result_dict_from_msg(m: Any) -> dict[str, Any]:
         "wall_time": float(m.wall_time),
         "bag_path": str(m.bag_path),
         "worker_id": str(m.worker_id),
+        "stepping": stepping_dict(m.stepping),
     }
     return out
+
+
+def stepping_dict(m: Any) -> dict[str, int]:
+    """``sa_qd_msgs/SteppingRecord`` -> ``{field: int}`` (field order of the message)."""
+    return {k: int(getattr(m, k)) for k in m.get_fields_and_field_types()}

@@ -50,7 +50,8 @@ TOPICS: dict[str, str] = {
     "result": "result",                # sa_qd_msgs/EvaluationResult (worker)
     "scenario": "scenario",            # sa_qd_msgs/Scenario (bag only)
     # the standard contract (docs/topics.md, "Plugging in your own node")
-    "goals": "goals",                  # geometry_msgs/PoseArray, latched (arm)
+    "goals": "goals",                  # geometry_msgs/PoseArray, latched (arm): one pose per goal
+    "grasp_poses": "grasp_poses",      # geometry_msgs/PoseArray, latched (arm): every grasp target
     "objects": "objects",              # visualization_msgs/MarkerArray, latched (arm)
     "user_sim": "sim_user/cmd_vel",    # geometry_msgs/Twist (simulated human -> arm, relayed on user_cmd)
 }

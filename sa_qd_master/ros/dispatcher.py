@@ -290,6 +290,8 @@ class RosDispatcher:
 
 
 def _outcome(res: Any, eval_id: int, run_id: str) -> EvalOutcome:
+    from sa_qd_assist.ros.conversions import stepping_dict
+
     if not res.ok:
         return EvalOutcome.failure(eval_id, run_id, res.error or "worker reported failure",
                                    worker_id=res.worker_id, wall_time=res.wall_time)
@@ -297,4 +299,5 @@ def _outcome(res: Any, eval_id: int, run_id: str) -> EvalOutcome:
     return EvalOutcome(eval_id=eval_id, run_id=run_id, ok=True, assessment=float(res.assessment),
                        measures=measures, reached=bool(res.reached),
                        collided=bool(res.collided), bag_path=res.bag_path or None,
-                       worker_id=res.worker_id, wall_time=float(res.wall_time))
+                       worker_id=res.worker_id, wall_time=float(res.wall_time), outcome=str(res.outcome),
+                       stepping=stepping_dict(res.stepping))

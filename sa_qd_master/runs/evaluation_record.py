@@ -61,6 +61,12 @@ class EvaluationRecord:
         bag_path: The evaluation's bag, or None.
         attempts: Dispatches it took (1 = first try).
         timings: :class:`Timings`.
+        outcome: The outcome class: ``reached``, ``collision``, ``timeout``,
+            ``timeout-wrong-goal``, ``timeout-stall``, ``timeout-deadlock`` (``EpisodeResult.outcome``;
+            "" in logs written before it was recorded).
+        stepping: The worker's stepping record over ROS (ticks, commands,
+            ticks_without_command, late_commands, largest_gap, extra_commands, publishers,
+            last_command_tick; docs/topics.md); empty in-process.
     """
 
     id: int
@@ -78,6 +84,8 @@ class EvaluationRecord:
     bag_path: str | None = None
     attempts: int = 1
     timings: Timings = field(default_factory=lambda: Timings(0.0, 0.0, 0.0, 0.0))
+    outcome: str = ""
+    stepping: Mapping[str, int] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
         """The JSON object of the log line (field order as declared)."""
@@ -88,6 +96,7 @@ class EvaluationRecord:
         out["other_measures"] = dict(self.other_measures)
         out["clipped"] = list(self.clipped)
         out["timings"] = {f.name: getattr(self.timings, f.name) for f in fields(Timings)}
+        out["stepping"] = dict(self.stepping)
         return out
 
     def to_line(self) -> str:
@@ -115,6 +124,8 @@ class EvaluationRecord:
                 bag_path=None if d.get("bag_path") is None else str(d["bag_path"]),
                 attempts=_int(d.get("attempts", 1)),
                 timings=Timings(*(float(t.get(f.name, 0.0)) for f in fields(Timings))),
+                outcome=str(d.get("outcome", "")),
+                stepping={str(k): _int(v) for k, v in dict(d.get("stepping") or {}).items()},
             )
         except (KeyError, TypeError, ValueError, AttributeError) as exc:
             raise RecordError(f"not an evaluation record ({type(exc).__name__}: {exc})") from None

@@ -70,6 +70,10 @@ class EvalOutcome:
         bag_path: Recording of the episode, if any.
         worker_id: Which worker evaluated it.
         wall_time: Wall-clock duration of the evaluation on the worker [s].
+        outcome: The outcome class (``reached``, ``collision``, ``timeout``,
+            ``timeout-wrong-goal``, ``timeout-stall``, ``timeout-deadlock``; "" when unknown).
+        stepping: The worker's stepping record (``sa_qd_worker.ros.stepping_record``); empty
+            for in-process evaluations.
     """
 
     eval_id: int
@@ -83,6 +87,8 @@ class EvalOutcome:
     bag_path: str | None = None
     worker_id: str = ""
     wall_time: float = 0.0
+    outcome: str = ""
+    stepping: Mapping[str, int] = field(default_factory=dict)
 
     @classmethod
     def from_result(cls, eval_id: int, run_id: str, result: Mapping[str, Any], *,
@@ -102,6 +108,8 @@ class EvalOutcome:
             bag_path=result.get("bag_path"),
             worker_id=worker_id,
             wall_time=float(result.get("wall_time", wall_time)),
+            outcome=str(result.get("outcome", "")),
+            stepping={str(k): int(v) for k, v in dict(result.get("stepping") or {}).items()},
         )
 
     @classmethod

@@ -12,7 +12,7 @@ Layout::
     progress.csv        evaluations, coverage, qd_score, num_elites, elapsed_s
     archive.npz         the archive's elites as arrays (np.load(allow_pickle=False))
     archive.csv         archive.data(return_type="pandas") with pyribs' column names
-    elites.csv          index, eval_id, objective, <measures>, <params>, bag_path
+    elites.csv          index, eval_id, objective, <measures>, <params>, bag_path, outcome
     .run.lock           flock held by the one process writing here (its host and pid inside)
 
 Nothing in a run directory is unpickled (it may come from elsewhere): an older version's
@@ -109,6 +109,7 @@ class RunDir:
         self.path = Path(path)
         self._log_fh: IO[str] | None = None
         self._progress_fh: IO[str] | None = None
+        self._outcomes: dict[int, str] | None = None  # eval id -> outcome class (elites.csv)
 
     # --- paths ---------------------------------------------------------------------
 
@@ -217,6 +218,8 @@ class RunDir:
         """
         if self._log_fh is None:
             self._log_fh = open(self.log_path, "a", encoding="utf-8")
+        if self._outcomes is not None:
+            self._outcomes[record.id] = record.outcome
         size = self._log_fh.tell()
         try:
             write_line(self._log_fh, record)
@@ -333,6 +336,9 @@ class RunDir:
         frame = elites_frame(archive, space)
         bag_paths = bag_paths or {}
         frame["bag_path"] = [bag_paths.get(int(i)) or "" for i in frame["eval_id"]]
+        if self._outcomes is None:  # once per process: the log's, then kept by append_evaluation
+            self._outcomes = {r.id: r.outcome for r in read_records(self.log_path)}
+        frame["outcome"] = [self._outcomes.get(int(i), "") for i in frame["eval_id"]]
         tmp = self.elites_path.with_name(self.ELITES + ".tmp")
         try:
             frame.to_csv(tmp, index=False)

@@ -315,6 +315,7 @@ class _Loop:
             measures=measures, other_measures=extra, clipped=tuple(clipped),
             reached=bool(o.reached), collided=bool(o.collided), worker=o.worker_id,
             bag_path=o.bag_path, attempts=self.attempts.get(o.eval_id, 0) + 1,
+            outcome=o.outcome, stepping=dict(o.stepping),
             timings=Timings(wall_time_s=float(o.wall_time), latency_s=now - flight.submitted_at,
                             submitted_at=flight.submitted_at, recorded_at=now),
         )

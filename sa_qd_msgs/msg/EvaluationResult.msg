@@ -17,3 +17,4 @@ string policy              # assistance policy that ran (ho | ho-nolinear | blen
 string sim                 # kinematic | dynamic
 float64 rate_hz            # control rate [Hz]
 string advance_rule        # the simulated user's waypoint-advance rule that ran
+SteppingRecord stepping    # how the assistance node's commands met the ticks (empty when refused)

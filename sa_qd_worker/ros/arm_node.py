@@ -17,7 +17,8 @@ Episode protocol: publish ``episode_start`` + ``scene`` (latched), wait for the 
 
 Standard contract (parameter ``contract:=standard``, docs/topics.md "Plugging in your own
 node"): the assistance node sees standard messages only. The arm also publishes the latched
-``goals`` (PoseArray of grasp targets) and ``objects`` (MarkerArray) instead of ``scene``, live ``tf`` /
+``goals`` (PoseArray, one pose per goal), ``grasp_poses`` (PoseArray, every grasp target)
+and ``objects`` (MarkerArray) instead of ``scene``, live ``tf`` /
 ``tf_static`` (when the ``tf2_msgs`` interfaces are installed), and relays the simulated
 user's twist (``sim_user/cmd_vel``) on ``human/cmd_vel`` (Twist, or TwistStamped with
 ``user_stamped``); it takes the robot command on ``cmd_vel`` (Twist, or TwistStamped with
@@ -63,6 +64,7 @@ from sa_qd_assist.ros.ros_common import (
 from sa_qd_msgs.msg import Belief, EpisodeAck, EpisodeStart, Scene
 from sa_qd_worker.ros.bag import joint_state_cdr, msgtype_name
 from sa_qd_worker.ros.request_options import CONTRACTS
+from sa_qd_worker.ros.stepping_record import SteppingRecord, tick_ranges
 from sa_qd_worker.sim.episode import DEFAULT_RATE_HZ, SIM_MODES, Episode, shared_arm
 from sa_qd_worker.sim.human_model import DEFAULT_ADVANCE_RULE
 from sa_qd_worker.sim.lockstep import TickInputs
@@ -78,6 +80,11 @@ _PUBLISHED = (
 _SUBSCRIBED = (
     ("robot_cmd", Twist), ("user_cmd", Twist), ("belief", Belief), ("episode_ack", EpisodeAck),
 )
+#: Subscriptions under the one-commander rule (docs/topics.md): the robot's command and the
+#: user's (``human/cmd_vel``; ``sim_user/cmd_vel`` on the standard contract). Checked on the
+#: graph (matched publisher counts): rclpy 7.1 gives no publisher GID per message, and its
+#: EventsExecutor fails on callbacks that take the message info (SystemError).
+_COMMANDERS = ("robot_cmd", "user_cmd", "user_sim")
 #: Standard contract: the graph must look the same for this long [s] (wall) before an
 #: episode starts on a changed graph, so a node that just joined has all its subscriptions
 #: matched (volatile topics lose what is published before a match).
@@ -164,7 +171,7 @@ class ArmNode(Node):
 
             self._tf_cls = _tf_message_type()
             published = [row for row in published if row[0] != "scene"]  # the node gets standard messages only
-            published += [("goals", PoseArray, True), ("objects", MarkerArray, True),
+            published += [("goals", PoseArray, True), ("grasp_poses", PoseArray, True), ("objects", MarkerArray, True),
                           ("user_cmd", self._user_cls, False)]
             subscribed = [("robot_cmd", self._robot_cls), ("user_sim", Twist), ("belief", Belief),
                           ("episode_ack", EpisodeAck)]
@@ -197,6 +204,8 @@ class ArmNode(Node):
         self._graph_sig_t = 0.0
         self._started_sig: tuple = ()
         self._last_belief: np.ndarray | None = None
+        self.stepping = SteppingRecord()
+        self._stepping_error = ""
         # Episode ids start from the wall clock so a restarted arm never reuses one.
         self._episode_id = time.time_ns() // 1000
         self._ep: Episode | None = None
@@ -268,6 +277,8 @@ class ArmNode(Node):
         self._period_ns = cv.standard_period_ns(config.rate_hz)
         self._last_belief = None
         self.tick_latencies = []
+        self.stepping = SteppingRecord()
+        self._stepping_error = ""
         if recorder is not None:
             for name, mtype, latched in self._topic.values():
                 recorder.add_topic(name, mtype, latched=latched)
@@ -304,8 +315,41 @@ class ArmNode(Node):
                 ("user_cmd", cfg.wait_human), ("episode_ack", cfg.wait_human)]
         for key, needed in need:
             if needed and self._subs[key].get_publisher_count() < 1:
-                missing.append(f"a publisher of {self._topic[key][0]}")
-        return missing
+                missing.append(f"a publisher of {self._topic[key][0]}{self._type_hint(key)}")
+        return missing + self._extra_publishers()
+
+    def publisher_nodes(self, topic: str) -> list[str]:
+        """``<namespace>/<name> (<type>)`` of every publisher of ``topic`` on the graph."""
+        out = []
+        for info in self.get_publishers_info_by_topic(topic):
+            ns = info.node_namespace.rstrip("/")
+            out.append(f"{ns}/{info.node_name} ({info.topic_type})")
+        return out
+
+    def _type_hint(self, key: str) -> str:
+        """``": found only ..."`` when the graph has publishers of the topic of another type."""
+        topic, mtype, _ = self._topic[key]
+        others = [n for n in self.publisher_nodes(topic) if not n.endswith(f"({mtype})")]
+        if not others:
+            return ""
+        hint = f" ({mtype}); found only {', '.join(others)}: a publisher of another type never matches"
+        if key == "robot_cmd" and self.standard:
+            hint += " (TwistStamped commands need the worker's --robot-stamped, Twist ones its absence)"
+        return hint
+
+    def _extra_publishers(self) -> list[str]:
+        """The one-commander rule: one publisher per command topic (the standard contract's
+        ``human/cmd_vel`` only the arm itself). Entries say which topic has more and whose."""
+        out = []
+        checks = [(key, self._subs[key].get_publisher_count()) for key in _COMMANDERS if key in self._subs]
+        if self.standard:
+            checks.append(("user_cmd", self.count_publishers(self._topic["user_cmd"][0])))
+        for key, n in checks:
+            if n > 1:
+                topic = self._topic[key][0]
+                out.append(f"one publisher of {topic} (found {n}: {', '.join(self.publisher_nodes(topic))}; "
+                           f"one commander per episode: stop the others)")
+        return out
 
     def _standard_peers_missing(self, cfg: EpisodeConfig, assist: bool) -> list[str]:
         missing = []
@@ -318,12 +362,13 @@ class ArmNode(Node):
         if assist:
             if self._subs["robot_cmd"].get_publisher_count() < 1:
                 kind = "TwistStamped" if self.robot_stamped else "Twist"
-                missing.append(f"a publisher of {self._topic['robot_cmd'][0]} ({kind}, reliable: your node's command)")
+                missing.append(f"a publisher of {self._topic['robot_cmd'][0]} ({kind}, reliable: your node's command)"
+                               + self._type_hint("robot_cmd"))
             if cfg.lockstep and self._pub["clock"].get_subscription_count() < 1:
                 clock = self._topic["clock"][0]
                 missing.append(f"a subscriber of {clock} (start your node with use_sim_time:=true and "
                                f"-r /clock:={clock}; a node that ignores sim time needs --stepping wall-clock)")
-        return missing
+        return missing + self._extra_publishers()
 
     def _graph_settled(self) -> bool:
         """Standard contract: the matched endpoints of every topic have not changed for
@@ -357,6 +402,7 @@ class ArmNode(Node):
             from sa_qd_worker.ros.viz import objects_cdr, tf_static_cdr
 
             self._publish("goals", cv.goals_pose_array(self._ep.scene, self._t0_ns, self.frame_id))
+            self._publish("grasp_poses", cv.grasp_poses_array(self._ep.scene, self._t0_ns, self.frame_id))
             self._publish_raw("objects", objects_cdr(self._ep.scene, self._t0_ns, self.frame_id))
             if self._live_tf:
                 self._live_tf["tf_static"].publish(tf_static_cdr(self._ep.arm, self._t0_ns, self.frame_id))
@@ -447,6 +493,7 @@ class ArmNode(Node):
         self._t_progress = self._t_published = time.monotonic()
 
     def _advance(self, robot: np.ndarray, belief: np.ndarray | None, user: np.ndarray | None) -> None:
+        self.stepping.step()
         try:
             done = self._ep.advance(robot, belief=belief, user_twist=user)
         except ValueError as exc:
@@ -503,6 +550,8 @@ class ArmNode(Node):
                 waiting.append(f"a Belief on {self._topic['belief'][0]} (assistance node)")
             self._finish(None, f"episode {self._episode_id}: no ready signal within "
                                f"{cfg.ready_timeout_s:g} s: waiting for {' and '.join(waiting)}")
+        elif self._state == "running" and self._check_commanders():
+            return
         elif self._state == "running" and cfg.lockstep and now - self._t_progress > cfg.tick_timeout_s:
             names = {"user": f"a human Twist on {self._topic['user_cmd'][0]}",
                      "robot": f"a robot Twist on {self._topic['robot_cmd'][0]}",
@@ -517,18 +566,74 @@ class ArmNode(Node):
                     f"use_sim_time:=true, -r /clock:={clock}, and a timer at {cfg.rate_hz:g} Hz or faster? "
                     f"A slower timer skips periods (rate mismatch); a node that ignores sim time needs "
                     f"--stepping wall-clock")
-            missing = [names[m] for m in self._inputs.missing()]
-            self._finish(None, f"tick {self._ep.tick}: no input within {cfg.tick_timeout_s:g} s: "
-                               f"waiting for {' and '.join(missing)}")
+            missing = self._inputs.missing()
+            why = f"{self._silence_diagnosis()}: " if "robot" in missing else ""
+            self._finish(None, f"tick {self._ep.tick}: no input within {cfg.tick_timeout_s:g} s: {why}"
+                               f"waiting for {' and '.join(names[m] for m in missing)}")
+
+    def _silence_diagnosis(self) -> str:
+        """What the assistance node did before it went silent (for the tick time-out error)."""
+        rec = self.stepping
+        topic = self._topic["robot_cmd"][0]
+        if rec.commands == 0:
+            return (f"no command ever arrived on {topic} in this episode (is your node on sim time, "
+                    f"use_sim_time:=true with -r /clock:={self._topic['clock'][0]}? do its remaps put its command "
+                    f"on {topic}?)")
+        left = self._subs["robot_cmd"].get_publisher_count() == 0
+        return (f"your node answered ticks {tick_ranges(0, rec.last_command_tick)}, then stopped publishing ("
+                + ("its publisher left the graph: did it crash or exit?)" if left else
+                   "its publisher is still on the graph: is it blocked in a callback, did its timer stop, or did "
+                   "its process die without leaving the graph? DDS drops a dead one after its lease, ~20 s)"))
+
+    def _check_commanders(self) -> bool:
+        """While running: the graph still has one publisher per command topic; else end the
+        episode naming the others (True when it ended)."""
+        self.stepping.saw_publishers(self._subs["robot_cmd"].get_publisher_count())
+        extra = self._extra_publishers()
+        if extra:
+            self._fail_stepping(f"tick {self._ep.tick}: more than one commander: expected {'; '.join(extra)}")
+            return True
+        return False
+
+    def _fail_stepping(self, error: str) -> None:
+        self._stepping_error = error
+        self._finish(None, error)
+
+    @property
+    def stepping_error(self) -> str:
+        """Why the last episode broke the stepping rules ("" when it did not)."""
+        return self._stepping_error
 
     def _on_robot(self, data: bytes) -> None:
         if self._state != "running":
             return
         self._record("robot_cmd", data)
         msg = deserialize_message(data, self._robot_cls)
+        lockstep = self._cfg.lockstep
+        queued = lockstep and "robot" not in self._inputs.missing()  # a 2nd one this period: for a later tick
+        off_tick = self._robot_cls is TwistStamped and self._off_tick(cv.stamp_ns(msg))
+        self.stepping.command(self._ep.tick, late=off_tick, extra=queued)
+        if off_tick and lockstep:
+            tick = self._t0_ns + self._now_ns
+            self._fail_stepping(
+                f"tick {self._ep.tick}: your node's command on {self._topic['robot_cmd'][0]} is stamped "
+                f"{cv.stamp_ns(msg) * 1e-9:.3f} s, not on the tick it answers: expected "
+                f"{(tick + self._period_ns) * 1e-9:.3f} s (the sim time its timer fires at, get_clock().now()) "
+                f"or {tick * 1e-9:.3f} s (the tick's ee_pose stamp); is it on sim time (use_sim_time:=true, "
+                f"-r /clock:={self._topic['clock'][0]})?")
+            return
         self._inputs.push_robot(cv.twist_from_msg(msg.twist if self._robot_cls is TwistStamped else msg))
-        if self._cfg.lockstep:
+        if lockstep:
             self._try_step()
+
+    def _off_tick(self, stamp_ns: int) -> bool:
+        """A TwistStamped command is not stamped on the tick it answers: in sim-time stepping
+        its stamp is neither the period's end (the clock when its timer fired) nor the tick's
+        pose stamp; in wall-clock stepping it is older than the current tick."""
+        tick = self._t0_ns + self._now_ns
+        if self._cfg.lockstep:
+            return stamp_ns not in (tick, tick + self._period_ns)
+        return stamp_ns < tick
 
     def _on_user(self, data: bytes) -> None:
         if self._state == "idle":

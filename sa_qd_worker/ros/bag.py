@@ -56,6 +56,8 @@ __all__ = [
 COMPRESSIONS: tuple[str, ...] = ("zstd", "none")
 
 PARTIAL_SUFFIX = ".partial"
+#: Name tag of the bag of a failed attempt (``eval_<id>_<worker>-failed``, ``-failed-2``, ...).
+FAILED_TAG = "failed"
 #: ``metadata.yaml`` custom_data key ``sa_qd.format`` of an evaluation bag.
 BAG_FORMAT = "sa-qd-evaluation-2"
 
@@ -165,11 +167,12 @@ def _safe(token: str) -> str:
 
 
 def choose_bag_path(bag_dir: str | os.PathLike[str], run_id: str, evaluation_id: int,
-                    worker_id: str) -> Path:
-    """A fresh ``<bag_dir>/<run_id>/eval_<evaluation_id>_<worker_id>`` path (``-2``, ``-3``, ...
-    appended when it, or its ``.partial`` folder, already exists)."""
+                    worker_id: str, *, tag: str = "") -> Path:
+    """A fresh ``<bag_dir>/<run_id>/eval_<evaluation_id>_<worker_id>[-<tag>]`` path (``-2``,
+    ``-3``, ... appended when it, or its ``.partial`` folder, already exists). Failed attempts
+    get tag ``failed`` (:data:`FAILED_TAG`), so the plain name is the evaluation's success."""
     parent = Path(bag_dir) / _safe(run_id or "adhoc")
-    base = f"eval_{int(evaluation_id)}_{_safe(worker_id)}"
+    base = f"eval_{int(evaluation_id)}_{_safe(worker_id)}" + (f"-{_safe(tag)}" if tag else "")
     n = 1
     while True:
         name = base if n == 1 else f"{base}-{n}"
@@ -297,7 +300,8 @@ class EvaluationBag:
 
         t0 = time.perf_counter()
         custom = {"sa_qd.format": BAG_FORMAT, **dict(custom_data or {}), "sa_qd.scenario": scenario.to_json()}
-        path = choose_bag_path(Path(bag_dir).resolve(), run_id, evaluation_id, worker_id)
+        self._name_args = (Path(bag_dir).resolve(), run_id, evaluation_id, worker_id)
+        path = choose_bag_path(*self._name_args)
         self.recorder = BagRecorder(path, start_wall_ns=time.time_ns(), compression=compression,
                                     custom_data=custom)
         self.result_topic = result_topic
@@ -313,11 +317,14 @@ class EvaluationBag:
 
     def finish(self, result: Any, sim_ns: int, custom_data: Mapping[str, str] | None = None) -> Path:
         """Set ``result.bag_path`` (an ``EvaluationResult``) to :attr:`path`, write it at sim
-        time ``sim_ns`` [ns], add ``custom_data``, close and rename; returns the final path."""
-        from rclpy.serialization import serialize_message
-
+        time ``sim_ns`` [ns], add ``custom_data``, close and rename; returns the final path.
+        A failed result (``ok`` false) goes to a ``-failed`` name (:data:`FAILED_TAG`), so a
+        retry's bag never shadows it. The result is stored as serialized by rosbags (see
+        :func:`rosbags_cdr`)."""
+        if not result.ok:
+            self.recorder.path = choose_bag_path(*self._name_args, tag=FAILED_TAG)
         result.bag_path = str(self.path)
-        self.recorder.write(self.result_topic, sim_ns, serialize_message(result))
+        self.recorder.write(self.result_topic, sim_ns, rosbags_cdr(result))
         for k, v in (custom_data or {}).items():
             self.recorder.set_custom_data(k, v)
         return self.recorder.close()
@@ -325,6 +332,43 @@ class EvaluationBag:
     def abort(self, *, remove: bool = False) -> None:
         """Stop without a result: the ``.partial`` folder stays (or is removed)."""
         self.recorder.abort(remove=remove)
+
+
+def rosbags_cdr(msg: Any) -> bytes:
+    """CDR bytes of an rclpy message as rosbags serializes it (same content).
+
+    Fast CDR aligns the (absent) elements of an *empty* float64 sequence to 8 bytes, rosbags
+    does not: an ``EvaluationResult`` with an empty ``final_belief`` (every ``ok: false``
+    result) then carries padding that shifts the following strings, and rosbags' strict
+    deserializer rejects the whole message ("CDR message size mismatch"). Stored this way
+    both rosbags and rclpy / the mcap ROS 2 decoder read it.
+    """
+    store = typestore()
+    msgtype = msgtype_name(type(msg))
+    return bytes(store.serialize_cdr(_to_rosbags(msg, store), msgtype))
+
+
+def _to_rosbags(msg: Any, store: Any) -> Any:
+    """The rosbags-typestore twin of an rclpy message (recursively; arrays as numpy)."""
+    import array
+
+    import numpy as np
+
+    cls = store.types[msgtype_name(type(msg))]
+    kwargs = {}
+    for name in msg.get_fields_and_field_types():
+        value = getattr(msg, name)
+        if hasattr(value, "get_fields_and_field_types"):
+            kwargs[name] = _to_rosbags(value, store)
+        elif isinstance(value, (list, tuple)) and value and hasattr(value[0], "get_fields_and_field_types"):
+            kwargs[name] = [_to_rosbags(v, store) for v in value]
+        elif isinstance(value, (array.array, np.ndarray)):  # rclpy's primitive sequences / arrays
+            kwargs[name] = np.asarray(value)
+        elif isinstance(value, (list, tuple)):
+            kwargs[name] = list(value)
+        else:
+            kwargs[name] = value
+    return cls(**kwargs)
 
 
 def joint_state_cdr(names: tuple[str, ...], q: Any, qd: Any, ns: int, frame_id: str) -> bytes:

@@ -208,7 +208,7 @@ class WorkerNode(Node):
                     "sa_qd.policy": job.policy, "sa_qd.worker_id": self.worker_id, "sa_qd.run_id": req.run_id,
                     "sa_qd.evaluation_id": str(req.evaluation_id), "sa_qd.options": json.dumps(opts.to_dict()),
                     "sa_qd.contract": self.arm.contract, "sa_qd.stepping": self.stepping,
-                    "sa_qd.bit_identical": "false" if self.stepping == "wall-clock" else "true",
+                    "sa_qd.bit_identical": "false",  # until the episode shows it (see _episode_done)
                 })
         try:
             self.arm.start_episode(scenario, job.config, recorder=job.bag.recorder if job.bag else None,
@@ -226,14 +226,27 @@ class WorkerNode(Node):
             result["policy"] = job.policy
             result["wall_time"] = time.perf_counter() - job.t0
         ok = result is not None
+        record = self.arm.stepping
+        if ok:
+            result["stepping"] = record.to_dict()
         # One EvaluationResult: the bag's last message, the published result and the answer.
         msg = cv.result_msg(result, ok=ok, error=error, run_id=req.run_id, evaluation_id=req.evaluation_id,
-                            worker_id=self.worker_id, policy=job.policy, sim=opts.sim, rate_hz=opts.rate_hz)
+                            worker_id=self.worker_id, policy=job.policy, sim=opts.sim, rate_hz=opts.rate_hz,
+                            stepping=record.to_dict())
+        if self.stepping == "wall-clock" and (record.ticks_without_command or record.late_commands):
+            self.get_logger().warning(
+                f"evaluation {req.evaluation_id} (wall-clock stepping): your node's commands missed "
+                f"{record.ticks_without_command} of {record.ticks} ticks (the arm held the last one; largest gap "
+                f"{record.largest_gap} ticks), {record.late_commands} late; {record.commands} commands")
+        # Repeatable only on sim time, and only if one commander answered every tick on it.
+        identical = ok and self.stepping == "sim-time" and record.clean and not self.arm.stepping_error
         bag = job.bag
         if bag is not None:
             t_bag = time.perf_counter()
             bag.finish(msg, self.arm.now_ns,
-                       {"sa_qd.tick_latency_ms": json.dumps(latency_stats(self.arm.tick_latencies))})
+                       {"sa_qd.tick_latency_ms": json.dumps(latency_stats(self.arm.tick_latencies)),
+                        "sa_qd.stepping_record": json.dumps(record.to_dict()),
+                        "sa_qd.bit_identical": "true" if identical else "false"})
             job.bag = None
             self.last_bag_stats = {"write_s": bag.open_s + time.perf_counter() - t_bag,
                                    "bytes": bag.recorder.size_bytes, "messages": bag.recorder.count}
