@@ -70,7 +70,8 @@ def test_node_going_silent_mid_episode_is_a_tick_timeout(start_worker, start_nod
     start_worker("--assist", "external")
     start_node("external_assist.py", "--ns", "/sa_qd/workers/w1", "--stop-after", "5", ready="ready")
     with WorkerClient(worker_id="w1", discover_timeout_s=20) as client:
-        with pytest.raises(RuntimeError, match=r"tick 5: no input within 1 s: waiting for a robot Twist on "
+        with pytest.raises(RuntimeError, match=r"tick 5: no input within 1 s: your node answered ticks 0-4, then "
+                                               r"stopped publishing \(.*\): waiting for a robot Twist on "
                                                r"/sa_qd/workers/w1/cmd_vel and a Belief"):
             client.evaluate(SCENARIOS["two_goals"], options={"tick_timeout_s": 1.0}, timeout_s=30)
 

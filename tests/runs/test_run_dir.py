@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import pickle
 
@@ -155,3 +156,31 @@ def test_qd_curves_png(tmp_path):
                         "elapsed_s": 0.0} for n in range(1, 20)])
     out = plot_qd_curves({"a": rd.progress_path, "b": rd.progress_path}, tmp_path / "q.png")
     assert out.read_bytes()[:4] == b"\x89PNG"
+
+
+def test_record_outcome_and_stepping_round_trip():
+    rec = dataclasses.replace(record(3), outcome="timeout-wrong-goal",
+                              stepping={"ticks": 400, "commands": 317, "ticks_without_command": 83})
+    back = EvaluationRecord.from_dict(json.loads(rec.to_line()))
+    assert back == rec
+    old = json.loads(record(3).to_line())
+    del old["outcome"], old["stepping"]  # a line written before these fields
+    assert EvaluationRecord.from_dict(old).outcome == "" and EvaluationRecord.from_dict(old).stepping == {}
+
+
+def test_elites_csv_has_the_outcome(tmp_path):
+    space, a = filled_archive()
+    rd = RunDir(tmp_path)
+    ids = [int(i) for i in a.data("eval_id")]
+    classes = ("reached", "collision", "timeout-stall")
+    for i in ids[:3]:
+        rd.append_evaluation(dataclasses.replace(record(i), outcome=classes[i % 3]))
+    rd.save_archive(a, space, {})
+    for i in ids[3:5]:  # after the first save: kept by append_evaluation
+        rd.append_evaluation(dataclasses.replace(record(i), outcome="timeout"))
+    rd.save_archive(a, space, {})
+    rd.close()
+    elites = pd.read_csv(tmp_path / "elites.csv", keep_default_na=False)
+    got = dict(zip(elites["eval_id"], elites["outcome"], strict=True))
+    assert [got[i] for i in ids[:5]] == [classes[i % 3] for i in ids[:3]] + ["timeout", "timeout"]
+    assert all(got[i] == "" for i in ids[5:])
