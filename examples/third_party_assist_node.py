@@ -12,7 +12,7 @@ nearest to the end effector ("move to the nearest goal"), more so the closer the
 Topics (relative; remap them to your robot's):
     teleop/cmd_vel  geometry_msgs/Twist (TwistStamped with user_stamped:=true)   the user's command
     ee_pose         geometry_msgs/PoseStamped                                    end-effector pose
-    goals           geometry_msgs/PoseArray (transient local)                    grasp targets
+    goals           geometry_msgs/PoseArray (transient local)                    one grasp target per goal
     assist/cmd_vel  geometry_msgs/Twist (TwistStamped with cmd_stamped:=true)    the robot's command
 
 Parameters: rate_hz (40), gain (1.0 1/s), max_speed (0.1 m/s), near (0.03 m), far (0.2 m),
