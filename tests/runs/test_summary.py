@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 
@@ -28,7 +30,10 @@ def run_and_summary(tmp_path_factory):
 def test_summary_holds_data_only_and_no_log(run_and_summary):
     _, out = run_and_summary
     names = sorted(p.name for p in out.iterdir())
-    assert names == ["archive.csv", "archive.npz", "config.toml", "elites.csv", "progress.csv", SUMMARY_FILE]
+    assert names == ["archive.csv", "archive.npz", "config.toml", "elites.csv", "progress.csv", "provenance.json",
+                     SUMMARY_FILE]
+    sessions = json.loads((out / "provenance.json").read_text())["sessions"]
+    assert [s["kind"] for s in sessions] == ["new"] and sessions[0]["libraries"]["ribs"]
     assert is_summary(out)
     s = read_summary(out)
     assert s["evaluations"] == 40 and sum(s["cell_counts"]) == 40
