@@ -19,7 +19,9 @@ relative path) and the computed numbers in ``<out>/report.json``:
 8. replays of elites picked from the archives by stated rules (noisy human, column
    formation, a blending collision), re-run in-process with a trace and drawn with
    :func:`sa_qd_worker.sim.scenario_plot.plot_episode`;
-9. provenance (every run directory and its state).
+9. provenance (every run directory, its state and the code that made it);
+10. coverage and QD-score at the surrogate-assisted search paper's checkpoints, beside its
+    published means, with the coverage ceiling (reachable cells) and wall time per trial.
 
 Every number is computed from the run directories except the paper's, which are
 constants of :mod:`sa_qd_master.report.paper` marked "paper".
@@ -45,6 +47,7 @@ from sa_qd_master.report.sections_main import (
 from sa_qd_master.report.sections_obstacle import section_obstacle
 from sa_qd_master.report.sections_replays import section_replays, section_timeouts
 from sa_qd_master.report.sections_statistics import section_stats
+from sa_qd_master.report.sections_surrogate import section_surrogate
 
 __all__ = ["SECTIONS", "build_report"]
 
@@ -59,11 +62,12 @@ SECTIONS = (
     "## 7. Why elites time out",
     "## 8. Replays of chosen elites",
     "## 9. Provenance",
+    "## 10. Surrogate-assisted search and the lab's numbers",
 )
 #: The function writing each section's body, in the order of :data:`SECTIONS`.
 _WRITERS: tuple[Callable[[ReportContext], None], ...] = (
     section_table, section_stats, section_progress, section_archives, section_distortion, section_obstacle,
-    section_timeouts, section_replays, section_provenance,
+    section_timeouts, section_replays, section_provenance, section_surrogate,
 )
 
 

@@ -16,7 +16,7 @@ from sa_qd_master.report.statistics import cell_counts
 if TYPE_CHECKING:
     from sa_qd_master.report.resimulation import Replay
 
-__all__ = ["plot_distortion", "plot_progress", "plot_replay"]
+__all__ = ["ALG_COLOURS", "plot_against_lab", "plot_distortion", "plot_progress", "plot_replay"]
 
 
 def _figure(w: float, h: float) -> Any:
@@ -41,13 +41,17 @@ def _curves(runs: Sequence[Run], column: str) -> tuple[np.ndarray, np.ndarray]:
     return x, ys
 
 
+#: One colour per algorithm in every figure.
+ALG_COLOURS = {"map-elites": "tab:red", "cma-es": "tab:blue", "random": "tab:gray", "cma-me": "tab:orange",
+               "cma-mae": "tab:purple", "cma-mae-lab": "tab:pink", "surrogate": "tab:green"}
+
+
 def plot_progress(groups: Mapping[str, Mapping[tuple[str, str], Sequence[Run]]], path: Path) -> Path:
     """QD-score (top) and coverage (bottom) over evaluations, one column per space; per
     algorithm the mean over trials and the min-max band."""
     labels = list(groups)
     fig = _figure(4.8 * len(labels), 7.2)
-    colours = {"map-elites": "tab:red", "cma-es": "tab:blue", "random": "tab:gray", "cma-me": "tab:orange",
-               "cma-mae": "tab:purple"}
+    colours = ALG_COLOURS
     for j, label in enumerate(labels):
         for i, (column, ylabel, scale) in enumerate((("qd_score", "QD-score [s]", 1.0),
                                                      ("coverage", "coverage [%]", 100.0))):
@@ -103,3 +107,41 @@ def plot_replay(rep: Replay, path: Path, title: str) -> Path:
 
     result = {**rep.result.to_dict(), "policy": rep.policy}
     return plot_episode(rep.scenario, rep.result.trace, result, path, title=title)
+
+
+def plot_against_lab(groups: Mapping[tuple[str, str], Sequence[Run]],
+                     lab: Mapping[str, tuple[int, Mapping[int, tuple[float, float]]]], path: Path,
+                     *, title: str, ceiling: float | None = None) -> Path:
+    """Coverage and QD-score over real evaluations (mean over trials, min-max band) for one
+    space, with the lab's published means at their checkpoints as markers; ``ceiling`` is
+    the reachable share of the cells (a dashed line on the coverage panel)."""
+    fig = _figure(11.0, 4.4)
+    markers = "osD^v<>"
+    for i, (column, ylabel, scale, k) in enumerate((("coverage", "coverage [%]", 100.0, 0),
+                                                    ("qd_score", "QD-score [s]", 1.0, 1))):
+        ax = fig.add_subplot(1, 2, i + 1)
+        for (alg, policy), runs in groups.items():
+            x, ys = _curves(runs, column)
+            if not len(x):
+                continue
+            ys = ys * scale
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                mean, lo, hi = np.nanmean(ys, 0), np.nanmin(ys, 0), np.nanmax(ys, 0)
+            c = ALG_COLOURS.get(alg)
+            ax.plot(x, mean, color=c, lw=1.4, label=f"{row_title(alg, policy)} (n={len(runs)})")
+            ax.fill_between(x, lo, hi, color=c, alpha=0.2, lw=0)
+        for j, (name, (n_runs, points)) in enumerate(lab.items()):
+            xs = sorted(points)
+            ax.plot(xs, [points[e][k] for e in xs], ls=":", marker=markers[j % len(markers)], color="black",
+                    alpha=0.35 + 0.1 * j, ms=5, lw=0.8, label=f"lab: {name} (n={n_runs})")
+        if column == "coverage" and ceiling is not None:
+            ax.axhline(100.0 * ceiling, color="black", ls="--", lw=0.8, label="reachable cells")
+        ax.set_xlabel("real evaluations")
+        ax.set_ylabel(ylabel)
+        ax.grid(True, alpha=0.3)
+        if i == 0:
+            ax.legend(fontsize=6.5)
+    fig.suptitle(title, fontsize=10)
+    fig.savefig(path, dpi=100)
+    return path

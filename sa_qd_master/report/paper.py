@@ -8,6 +8,8 @@ from __future__ import annotations
 
 __all__ = [
     "ALG_TITLES",
+    "FOLLOWUP_CHECKPOINTS",
+    "FOLLOWUP_SPACE",
     "FOLLOWUP_TABLE",
     "PAPER_ANOVA",
     "PAPER_BUDGET",
@@ -39,6 +41,22 @@ FOLLOWUP_TABLE: dict[tuple[str, str], tuple[float, float]] = {
     ("map-elites", "distance-variation-2g"): (59.1, 11758.0),
     ("random", "distance-variation-2g"): (47.9, 9647.0),
 }
+#: Follow-up paper's per-run data (icaros-usc/dsas qd/figure_data.json, "Shared Autonomy",
+#: recomputed from that file: shared/notes/surrogate-search.md), BC1 & BC2 with 2 goals, mean
+#: over runs: {lab algorithm: (runs, {real evaluations: (coverage [%], QD-score)})}.
+FOLLOWUP_CHECKPOINTS: dict[str, tuple[int, dict[int, tuple[float, float]]]] = {
+    "DSAS (CMA-MAEGA on a surrogate)": (5, {1000: (19.5, 4240.0), 2000: (39.6, 8917.0),
+                                            5000: (76.4, 17778.0), 10000: (90.8, 21400.0)}),
+    "SAS (CMA-MAE on a surrogate)": (5, {1000: (16.8, 3610.0), 2000: (33.8, 7595.0),
+                                         5000: (72.6, 16931.0), 10000: (89.0, 21043.0)}),
+    "CMA-MAE": (10, {1000: (13.4, 2776.0), 2000: (30.5, 6806.0), 5000: (54.6, 12665.0),
+                     10000: (76.3, 17972.0)}),
+    "MAP-Elites": (10, {1000: (14.0, 2542.0), 2000: (22.6, 4268.0), 5000: (39.4, 7756.0),
+                        10000: (59.1, 11758.0)}),
+    "random": (10, {1000: (22.3, 3887.0), 2000: (30.9, 5666.0), 5000: (40.9, 7970.0),
+                    10000: (47.9, 9647.0)}),
+}
+FOLLOWUP_SPACE = "distance-variation-2g"
 #: Paper, appendix, one MAP-Elites run of 20,000 evaluations per policy.
 PAPER_OBSTACLE: dict[str, dict[str, float]] = {
     "ho": {"coverage": 47.0, "mean_time": 6.70},
@@ -55,7 +73,8 @@ SPACE_TITLES = {
     "obstacle-1g": "obstacle, 1 goal",
 }
 ALG_TITLES = {"map-elites": "MAP-Elites", "cma-es": "CMA-ES", "random": "Random", "cma-me": "CMA-ME",
-              "cma-mae": "CMA-MAE"}
+              "cma-mae": "CMA-MAE", "cma-mae-lab": "CMA-MAE (lab settings)",
+              "surrogate": "surrogate search"}
 
 
 def alg_title(a: str) -> str:

@@ -24,6 +24,7 @@ from sa_qd_master.report.paper import (
     space_title,
 )
 from sa_qd_master.report.statistics import cell_counts, distortion_stats
+from sa_qd_master.runs.provenance import read_provenance
 
 __all__ = [
     "section_archives",
@@ -189,13 +190,28 @@ def section_distortion(ctx: ReportContext) -> None:
         d("No finished random-search or MAP-Elites run of the main experiment.", "")
 
 
+def _code(sessions: list[dict]) -> str:
+    """``abc1234`` / ``abc1234+dirty`` per session (" > " between them); "not recorded" for
+    runs made before ``provenance.json`` existed."""
+    if not sessions:
+        return "not recorded"
+    parts = []
+    for s in sessions:
+        commit = s.get("commit")
+        tag = str(commit)[:7] if isinstance(commit, str) else f"sa-qd {(s.get('libraries') or {}).get('sa-qd')}"
+        parts.append(tag + ("+dirty" if s.get("dirty") else ""))
+    return " > ".join(dict.fromkeys(parts))
+
+
 def section_provenance(ctx: ReportContext) -> None:
     d = ctx.doc
-    d("Every run directory found (`finished` ones are used; others are left out). Wall time: "
+    d("Every run directory found (`finished` ones are used; others are left out). Code: the git commit "
+      "each session ran (`+dirty`: with uncommitted changes). Wall time: "
       "the search's elapsed time at its last evaluation (`progress.csv`, summed over the sessions "
       "of a resumed run), with the evaluations per second it implies.", "")
     rows = []
     walls: list[tuple[float, int]] = []
+    libraries: set[tuple[tuple[str, str], ...]] = set()
     for r in ctx.all_runs:
         c = r.config
         prog = r.progress()
@@ -203,13 +219,20 @@ def section_provenance(ctx: ReportContext) -> None:
         n = int(prog["evaluations"].iloc[-1]) if len(prog) else 0
         if r.finished and math.isfinite(wall) and wall > 0:
             walls.append((wall, n))
+        sessions = read_provenance(r.path)
+        for s in sessions:
+            libraries.add(tuple(sorted((str(k), str(v)) for k, v in (s.get("libraries") or {}).items())))
         rows.append([f"`{shown(r.path)}`", c.space, str(c.goals), c.algorithm, c.policy, str(c.seed),
                      f"{r.status.recorded}/{c.evaluations}",
                      f"{wall:.0f} s" if math.isfinite(wall) else "-",
                      f"{n / wall:.1f}" if math.isfinite(wall) and wall > 0 else "-",
+                     _code(sessions),
                      "finished" if r.finished else f"{r.status.state} {r.status.detail}".strip()])
     d.table(["run directory", "space", "goals", "algorithm", "policy", "seed", "evaluations", "wall time",
-             "evaluations/s", "state"], rows)
+             "evaluations/s", "code (commit per session)", "state"], rows)
+    if libraries:
+        d("Library versions recorded by the runs' sessions (`provenance.json`): " + "; ".join(
+            ", ".join(f"{k} {v}" for k, v in libs) for libs in sorted(libraries)) + ".", "")
     if walls:
         total_s = sum(w for w, _ in walls)
         total_n = sum(n for _, n in walls)
