@@ -15,7 +15,7 @@ collision                   [0, 1]          2      1 if the end effector hit the
 ``objects_x_distance`` is computed by :func:`objects_lateral_distance` (the measure name is
 the one the search spaces and the episode use). The paper gives no range for it; the
 authors' ``BC_obstacle_new.tml`` uses [0, 0.2] in 10 bins (2 cm), which we follow, so the
-paper's coverage (of 10 x 100 = 1,000 cells per collision layer) compares. Larger gaps (the
+paper's coverage (of all 10 x 100 x 2 = 2,000 cells, 1,000 per collision layer) compares. Larger gaps (the
 obstacle's x reaches [-0.1, 0.35]) go to the last cell when the run's space clips them.
 
 With 101 uniform bins over [0, 1000] each rationality grid value 10 k falls in bin k
