@@ -39,7 +39,7 @@ def main() -> None:
         extents = [axis_extent(space, a) for a in range(2)]
         share = reachable_share(space)
         print(f"{title}: goal distance [{extents[0][0]:.4f}, {extents[0][1]:.4f}] m, human variation "
-              f"[{extents[1][0]:.4f}, {extents[1][1]:.4f}] m; reachable cells {int(round(share * space.cells))} "
+              f"[{extents[1][0]:.4f}, {extents[1][1]:.4f}] m; reachable cells {round(share * space.cells)} "
               f"of {space.cells} ({100 * share:.1f}%)")
 
 
