@@ -156,7 +156,8 @@ def distortion_stats(counts: np.ndarray) -> dict[str, float]:
 
 def obstacle_stats(run: Run) -> dict[str, float]:
     """Coverage (of all 10 x 100 x 2 = 2,000 cells, which the paper's 47 % / 69 % are: HO,
-    which never collides, can fill at most half; and of each collision layer's 1,000 cells), elites, share of colliding elites, mean time of
+    which never collides, can fill at most half; and of each collision layer's 1,000 cells),
+    elites, share of colliding elites, mean time of
     the no-collision elites [s], no-collision elites at the time limit, colliding elites with
     low human variation."""
     from sa_qd_master.search.archive import coverage
