@@ -15,8 +15,8 @@ from sa_qd_master.search.map_elites import MapElites
 from sa_qd_master.search.random_search import RandomSearch
 from sa_qd_master.search.spaces import make_space
 
-ALGORITHMS = ["map-elites", "cma-es", "random", "cma-me", "cma-mae"]
-SYNC = ["cma-es", "random", "cma-me", "cma-mae"]
+ALGORITHMS = ["map-elites", "cma-es", "random", "cma-me", "cma-mae", "cma-mae-lab"]
+SYNC = ["cma-es", "random", "cma-me", "cma-mae", "cma-mae-lab"]
 
 
 def toy(params: np.ndarray, n_goals: int) -> tuple[float, np.ndarray]:
@@ -311,3 +311,14 @@ def test_cma_mae_uses_result_archive():
     assert s.scheduler.archive.learning_rate == 0.01
     # Every evaluation reaches the result archive: best objective there >= any told.
     assert s.archive.stats.obj_max >= s.scheduler.archive.stats.obj_max - 1e-12
+
+
+def test_cma_mae_lab_is_the_labs_settings_over_the_run_config():
+    s = RunConfig(algorithm="cma-mae-lab", evaluations=400, seed=2).with_overrides(
+        {"emitters.n_emitters": 3, "emitters.learning_rate": 0.5}).make_search()
+    assert s.name == "cma-mae-lab" and s.batch_len == 8 * 37
+    assert s._main_archive.learning_rate == pytest.approx(0.1)
+    first = [p for _, p in s.ask(8 * 37)]
+    centre = (s.space.encoding.lower + s.space.encoding.upper) / 2
+    # every emitter starts at the box's centre with sigma0 0.01: the first batch lies near it
+    assert np.max(np.abs(np.mean(first, axis=0) - centre)) < 0.01
