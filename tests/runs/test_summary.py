@@ -77,6 +77,6 @@ def test_report_gives_each_summary_its_wall_time_and_rate(run_and_summary, tmp_p
     wall = float(last["elapsed_s"])
     text = build_report([out], tmp_path / "rep", replays=False).read_text()
     row = next(line for line in text.splitlines() if "trial-0" in line and "finished" in line and "| 40/40 |" in line)
-    m = re.search(r"\| (\d+) s \| ([\d.]+) \| finished", row)
+    m = re.search(r"\| (\d+) s \| ([\d.]+) \| ([0-9a-f]{7}(\+dirty)?|sa-qd [^|]+) \| finished", row)
     assert m and int(m.group(1)) == round(wall) and float(m.group(2)) == pytest.approx(40 / wall, rel=0.05, abs=0.06)
     assert "Finished runs: 1, 40 evaluations" in text
