@@ -1,0 +1,349 @@
+// sa-qd archive explorer: draws the runs in the page's JSON (script#sa-qd-data) with plotly.js.
+// One bar per elite (its archive cell, coloured by assessment or another measure); a click
+// selects that cell in every run and opens the panel with each run's elite there.
+(function () {
+  "use strict";
+  const DATA = JSON.parse(document.getElementById("sa-qd-data").textContent);
+  const RUNS = DATA.runs;
+  const CLASSES = DATA.outcome_classes;
+  const CLASS_COLOURS = {"reached": "#2ca02c", "wrong goal": "#9467bd", "collision": "#d62728",
+                         "time-out": "#ff7f0e", "time-out (class unknown)": "#7f7f7f"};
+  const GOAL_COLOURS = ["#2ca02c", "#ff7f0e", "#9467bd"];
+  const state = {layer: {}, hidden: new Set(), colour: "a", view: "archives", selected: null};
+  const $ = (id) => document.getElementById(id);
+  const el = (tag, attrs, text) => {
+    const e = document.createElement(tag);
+    for (const [k, v] of Object.entries(attrs || {})) e.setAttribute(k, v);
+    if (text !== undefined) e.textContent = text;
+    return e;
+  };
+  const fmt = (v, d) => (v === null || v === undefined ? "n/a" : Number(v).toFixed(d === undefined ? 4 : d));
+  const cellKey = (cell) => cell.join(",");
+  const sameGrid = RUNS.every((r) => r.space.name === RUNS[0].space.name &&
+                                    cellKey(r.dims) === cellKey(RUNS[0].dims));
+  for (const r of RUNS) {
+    r.byCell = new Map();
+    for (const [i, e] of r.elites.entries()) r.byCell.set(cellKey(e.cell), i);
+  }
+
+  // --- controls ---------------------------------------------------------------------
+  const first = RUNS[0];
+  const controls = $("controls");
+  for (let d = 2; d < first.dims.length; d++) {
+    const m = first.space.measures[d];
+    state.layer[d] = 0;
+    const sel = el("select", {id: "layer-select-" + d});
+    const w = (m.hi - m.lo) / m.bins;
+    for (let b = 0; b < m.bins; b++) {
+      const label = m.name === "collision" ? (b === 0 ? "no collision" : "collision") :
+        `[${fmt(m.lo + b * w, 3)}, ${fmt(m.lo + (b + 1) * w, 3)})`;
+      sel.appendChild(el("option", {value: String(b)}, `${m.name}: ${label}`));
+    }
+    sel.addEventListener("change", () => { state.layer[d] = Number(sel.value); drawAll(); });
+    const lab = el("label", {}, "layer ");
+    lab.appendChild(sel);
+    controls.appendChild(lab);
+  }
+  const colourNames = new Set();
+  for (const r of RUNS) for (const e of r.elites) for (const k of Object.keys(e.other || {})) colourNames.add(k);
+  const colourSel = el("select", {id: "colour-select"});
+  colourSel.appendChild(el("option", {value: "a"}, "assessment [s]"));
+  for (const k of [...colourNames].sort()) colourSel.appendChild(el("option", {value: k}, k));
+  colourSel.addEventListener("change", () => { state.colour = colourSel.value; drawAll(); });
+  const colourLab = el("label", {}, "colour ");
+  colourLab.appendChild(colourSel);
+  controls.appendChild(colourLab);
+  const present = new Set();
+  for (const r of RUNS) for (const e of r.elites) present.add(e.outcome);
+  const filter = el("span", {id: "outcome-filter"}, "outcomes: ");
+  for (const c of [...CLASSES, "time-out (class unknown)"]) {
+    if (!present.has(c)) continue;
+    const box = el("input", {type: "checkbox", value: c, id: "outcome-" + c.replace(/[^a-z]+/g, "-")});
+    box.checked = true;
+    box.addEventListener("change", () => {
+      if (box.checked) state.hidden.delete(c); else state.hidden.add(c);
+      drawAll();
+    });
+    const lab = el("label", {class: "outcome", style: "border-color:" + CLASS_COLOURS[c]});
+    lab.appendChild(box);
+    lab.appendChild(document.createTextNode(" " + c));
+    filter.appendChild(lab);
+  }
+  controls.appendChild(filter);
+  if (RUNS.length > 1) {
+    const view = el("select", {id: "view-select"});
+    view.appendChild(el("option", {value: "archives"}, "archives side by side"));
+    view.appendChild(el("option", {value: "difference"}, "difference (run − first run)"));
+    view.addEventListener("change", () => { state.view = view.value; drawAll(); });
+    const lab = el("label", {}, "view ");
+    lab.appendChild(view);
+    controls.appendChild(lab);
+  }
+
+  // --- archives ---------------------------------------------------------------------
+  const grid = $("archives");
+  const plots = RUNS.map((r, i) => {
+    const box = el("div", {class: "run"});
+    const h = el("h2", {}, r.name);
+    const sub = el("div", {class: "sub"}, `${r.elites.length} elites, ${r.evaluations} evaluations, ` +
+      (r.rerun ? `every elite re-run in-process (${r.rerun.mismatches} differ from the log)` :
+                 "not re-run (no paths)") + ` — ${r.path}`);
+    const div = el("div", {id: "archive-" + i, class: "archive"});
+    box.append(h, sub, div);
+    grid.appendChild(box);
+    return div;
+  });
+
+  function inLayer(cell) {
+    for (let d = 2; d < cell.length; d++) if (cell[d] !== state.layer[d]) return false;
+    return true;
+  }
+  function binBox(r, d, b) {
+    const m = r.space.measures[d];
+    const w = (m.hi - m.lo) / m.bins;
+    return [m.lo + b * w, w];
+  }
+  function value(e) { return state.colour === "a" ? e.a : (e.other || {})[state.colour]; }
+  function hover(r, e) {
+    const ms = r.space.measures.map((m, d) => `${m.name}: ${fmt(e.m[d], 4)}`).join("<br>");
+    const other = Object.entries(e.other || {}).map(([k, v]) => `${k}: ${fmt(v, 4)}`).join("<br>");
+    return `evaluation ${e.id}<br>assessment: ${fmt(e.a, 3)} s<br>outcome: ${e.outcome}<br>${ms}` +
+      (other ? "<br>" + other : "");
+  }
+  function colourRange() {
+    if (state.colour === "a") return [0, Math.max(...RUNS.map((r) => r.time_limit))];
+    const vals = [];
+    for (const r of RUNS) for (const e of r.elites) { const v = value(e); if (v !== null && v !== undefined) vals.push(v); }
+    return vals.length ? [Math.min(...vals), Math.max(...vals)] : [0, 1];
+  }
+  function axes(r) {
+    const m0 = r.space.measures[0];
+    const m1 = r.space.measures.length > 1 ? r.space.measures[1] : {name: "", lo: 0, hi: 1, bins: 1};
+    return {
+      xaxis: {title: {text: m0.name}, range: [m0.lo, m0.hi], zeroline: false},
+      yaxis: {title: {text: m1.name}, range: [m1.lo, m1.hi], zeroline: false},
+    };
+  }
+  function barTrace(r, ri, items, values, range, scale, title) {
+    const xs = [], base = [], ys = [], ws = [], text = [], cd = [];
+    for (const [idx, e] of items) {
+      const [x0, w0] = binBox(r, 0, e.cell[0]);
+      const [y0, h0] = e.cell.length > 1 ? binBox(r, 1, e.cell[1]) : [0, 1];
+      xs.push(x0 + w0 / 2); ws.push(w0); base.push(y0); ys.push(h0);
+      text.push(hover(r, e)); cd.push(idx);
+    }
+    return {type: "bar", x: xs, y: ys, base: base, width: ws, customdata: cd, hovertext: text,
+            hovertemplate: "%{hovertext}<extra></extra>", marker: {color: values, colorscale: scale,
+            cmin: range[0], cmax: range[1], line: {width: 0},
+            colorbar: {title: {text: title}, thickness: 12}}, name: r.name};
+  }
+  function highlight(r) {
+    if (!state.selected || !inLayer(state.selected)) return [];
+    const [x0, w0] = binBox(r, 0, state.selected[0]);
+    const [y0, h0] = state.selected.length > 1 ? binBox(r, 1, state.selected[1]) : [0, 1];
+    return [{type: "rect", x0: x0, x1: x0 + w0, y0: y0, y1: y0 + h0, line: {color: "#000", width: 3},
+             fillcolor: "rgba(0,0,0,0)", name: "selected"}];
+  }
+  const LAYOUT = {margin: {l: 60, r: 10, t: 10, b: 50}, bargap: 0, barmode: "overlay", height: 430,
+                  plot_bgcolor: "#f4f4f4", showlegend: false, hovermode: "closest"};
+  function drawArchive(r, ri) {
+    const items = [];
+    for (const [i, e] of r.elites.entries()) if (inLayer(e.cell) && !state.hidden.has(e.outcome)) items.push([i, e]);
+    const range = colourRange();
+    const title = state.colour === "a" ? "assessment [s]" : state.colour;
+    const trace = barTrace(r, ri, items, items.map(([, e]) => value(e)), range, "Viridis", title);
+    const layout = Object.assign({}, LAYOUT, axes(r), {shapes: highlight(r)});
+    plots[ri].dataset.marks = String(items.length);
+    plots[ri].dataset.selectedCell = state.selected ? cellKey(state.selected) : "";
+    return Plotly.react(plots[ri], [trace], layout, {displaylogo: false, responsive: true});
+  }
+  function drawDifference(r, ri) {
+    if (!sameGrid) {
+      Plotly.purge(plots[ri]);
+      plots[ri].textContent = "the runs have different archives: no difference view";
+      return Promise.resolve();
+    }
+    const base = RUNS[0];
+    const items = [], diffs = [];
+    for (const [i, e] of r.elites.entries()) {
+      if (!inLayer(e.cell) || state.hidden.has(e.outcome)) continue;
+      const j = base.byCell.get(cellKey(e.cell));
+      if (j === undefined) continue;
+      items.push([i, e]); diffs.push(e.a - base.elites[j].a);
+    }
+    const lim = Math.max(...RUNS.map((q) => q.time_limit));
+    const trace = barTrace(r, ri, items, diffs, [-lim, lim], "RdBu", "Δ assessment [s]");
+    trace.hovertext = items.map(([, e], k) => `Δ assessment (this − first run): ${fmt(diffs[k], 3)} s<br>` + hover(r, e));
+    const layout = Object.assign({}, LAYOUT, axes(r), {shapes: highlight(r)});
+    plots[ri].dataset.marks = String(items.length);
+    plots[ri].dataset.selectedCell = state.selected ? cellKey(state.selected) : "";
+    return Plotly.react(plots[ri], [trace], layout, {displaylogo: false, responsive: true});
+  }
+  function drawAll() {
+    const jobs = RUNS.map((r, ri) => (state.view === "difference" && ri > 0 ? drawDifference(r, ri) : drawArchive(r, ri)));
+    return Promise.all(jobs).then(() => { document.body.dataset.ready = "1"; });
+  }
+
+  // --- the panel --------------------------------------------------------------------
+  function copyText(text, button) {
+    const done = () => { button.textContent = "copied"; setTimeout(() => { button.textContent = "copy"; }, 1200); };
+    if (navigator.clipboard && window.isSecureContext) {
+      navigator.clipboard.writeText(text).then(done, () => fallback());
+    } else fallback();
+    function fallback() {
+      const ta = el("textarea");
+      ta.value = text; document.body.appendChild(ta); ta.select();
+      try { document.execCommand("copy"); done(); } catch (err) { button.textContent = "select and copy"; }
+      ta.remove();
+    }
+  }
+  function codeBlock(cls, text) {
+    const wrap = el("div", {class: "code"});
+    const pre = el("pre", {class: cls}, text);
+    const b = el("button", {type: "button"}, "copy");
+    b.addEventListener("click", () => copyText(text, b));
+    wrap.append(b, pre);
+    return wrap;
+  }
+  function commands(r, e) {
+    const c = r.config;
+    const file = `elite-${e.id}.json`;
+    const flags = [`--policy ${c.policy}`, `--sim ${c.sim}`, `--advance-rule ${c.advance_rule}`];
+    if (c.rate_hz) flags.push(`--rate ${c.rate_hz}`);
+    const lines = [`# save the scenario above as ${file}, then:`,
+                   `sa-qd evaluate ${file} ${flags.join(" ")} --plot elite-${e.id}.png`,
+                   `# through a running worker (sa-qd worker), which records a bag:`,
+                   `sa-qd evaluate ${file} --policy ${c.policy} --transport ros`];
+    lines.push(`sa-qd replay ${e.bag || "BAG"} --video elite-${e.id}.gif` + (e.bag ? "" : "   # BAG: the bag the worker wrote"));
+    return lines.join("\n");
+  }
+  function pathPlot(div, r, e) {
+    const tr = e.trace, sc = e.scenario;
+    const shapes = [{type: "rect", x0: 0, x1: 0.25, y0: 0, y1: 0.2, line: {dash: "dot", color: "#999"}}];
+    const traces = [];
+    sc.goals.forEach((g, i) => {
+      const rad = 0.03;
+      shapes.push({type: "circle", x0: g[0] - rad, x1: g[0] + rad, y0: g[1] - rad, y1: g[1] + rad,
+                   fillcolor: GOAL_COLOURS[i % 3], opacity: i === sc.human_goal ? 0.8 : 0.4, line: {width: 0}});
+      traces.push({x: [g[0]], y: [g[1] + 0.04], mode: "text", text: [`g${i}${i === sc.human_goal ? " (user)" : ""}`],
+                   showlegend: false, hoverinfo: "skip"});
+    });
+    if (sc.obstacle) {
+      const o = sc.obstacle;
+      shapes.push({type: "circle", x0: o.x - o.radius, x1: o.x + o.radius, y0: o.y - o.radius, y1: o.y + o.radius,
+                   fillcolor: "#d62728", opacity: 0.3, line: {width: 0}});
+    }
+    if (tr.wp) {
+      const x = [], y = [];
+      for (let k = 0; k < tr.wp.length; k += 2) { x.push(tr.wp[k] / 1e4); y.push(tr.wp[k + 1] / 1e4); }
+      traces.push({x, y, mode: "lines+markers", name: "user's waypoints", line: {dash: "dash", color: "#000", width: 1},
+                   marker: {symbol: "x", size: 7}});
+    }
+    const x = [], y = [];
+    for (let k = 0; k < tr.ee.length; k += 2) { x.push(tr.ee[k] / 1e4); y.push(tr.ee[k + 1] / 1e4); }
+    traces.push({x, y, mode: "lines", name: "end effector", line: {color: "#1f77b4", width: 2},
+                 text: tr.t.map((ms) => `t = ${(ms / 1000).toFixed(2)} s`), hoverinfo: "text+x+y"});
+    Plotly.newPlot(div, traces, {height: 300, margin: {l: 50, r: 10, t: 25, b: 40}, shapes,
+      title: {text: "top view (paper frame)", font: {size: 12}},
+      xaxis: {title: {text: "x, lateral [m]"}, range: [-0.06, 0.31], scaleanchor: "y"},
+      yaxis: {title: {text: "y, depth [m]"}, range: [-0.12, 0.26]},
+      legend: {orientation: "h", y: -0.25}}, {displaylogo: false});
+  }
+  function beliefPlot(div, r, e) {
+    const tr = e.trace, n = e.scenario.goals.length;
+    const t = tr.t.map((ms) => ms / 1000);
+    const traces = [];
+    for (let g = 0; g < n; g++) {
+      traces.push({x: t, y: t.map((_, k) => tr.belief[k * n + g] / 1000), mode: "lines", name: `P(g${g})`,
+                   line: {color: GOAL_COLOURS[g % 3]}});
+    }
+    Plotly.newPlot(div, traces, {height: 300, margin: {l: 50, r: 10, t: 25, b: 40},
+      title: {text: "belief over time", font: {size: 12}},
+      xaxis: {title: {text: "time [s]"}}, yaxis: {title: {text: "belief"}, range: [-0.02, 1.02]},
+      legend: {orientation: "h", y: -0.25}}, {displaylogo: false});
+  }
+  function card(r, ri) {
+    const box = el("div", {class: "elite-card", "data-run": String(ri)});
+    box.appendChild(el("h3", {}, r.name));
+    const i = r.byCell.get(cellKey(state.selected));
+    if (i === undefined) {
+      box.dataset.eliteId = "";
+      box.appendChild(el("p", {class: "empty"}, "no elite in this cell"));
+      return box;
+    }
+    const e = r.elites[i];
+    box.dataset.eliteId = String(e.id);
+    const facts = el("p");
+    facts.appendChild(el("span", {class: "elite-id"}, `evaluation ${e.id}`));
+    facts.appendChild(document.createTextNode(` — assessment ${fmt(e.a, 3)} s, outcome ${e.outcome}` +
+      (e.outcome_detail ? ` (${e.outcome_detail})` : "") + ", " +
+      r.space.measures.map((m, d) => `${m.name} ${fmt(e.m[d], 4)}`).join(", ")));
+    box.appendChild(facts);
+    if (e.rerun_matches !== undefined) {
+      box.appendChild(el("p", {class: e.rerun_matches ? "ok" : "warn"}, e.rerun_matches ?
+        "paths from a re-run in-process at export time; its assessment equals the log's" :
+        "paths from a re-run in-process at export time; its assessment DIFFERS from the log's"));
+    }
+    if (e.trace) {
+      const row = el("div", {class: "plots"});
+      const p1 = el("div", {class: "path-plot"}), p2 = el("div", {class: "belief-plot"});
+      row.append(p1, p2);
+      box.appendChild(row);
+      setTimeout(() => { pathPlot(p1, r, e); if (e.trace.belief) beliefPlot(p2, r, e); }, 0);
+    } else {
+      box.appendChild(el("p", {class: "empty"}, "no path: the page was made without re-running the elites"));
+    }
+    if (e.gif) {
+      box.appendChild(el("p", {}, `GIF: ${e.gif.path}`));
+      if (e.gif.data) box.appendChild(el("img", {class: "gif", src: e.gif.data, alt: `elite ${e.id}`}));
+    }
+    box.appendChild(el("h4", {}, "scenario"));
+    box.appendChild(codeBlock("scenario-json", JSON.stringify(e.scenario, null, 1)));
+    box.appendChild(el("h4", {}, "re-run it"));
+    box.appendChild(codeBlock("commands", commands(r, e)));
+    box.appendChild(el("p", {class: "bag"}, e.bag ? `bag: ${e.bag}` : "bag: none recorded for this elite"));
+    return box;
+  }
+  function select(cell) {
+    state.selected = cell.slice();
+    for (let d = 2; d < cell.length; d++) {
+      state.layer[d] = cell[d];
+      const s = $("layer-select-" + d);
+      if (s) s.value = String(cell[d]);
+    }
+    const panel = $("panel");
+    panel.replaceChildren(el("h2", {}, "cell " + RUNS[0].space.measures.map((m, d) => {
+      const [lo, w] = binBox(RUNS[0], d, cell[d]);
+      return `${m.name} [${fmt(lo, 4)}, ${fmt(lo + w, 4)})`;
+    }).join(", ")));
+    const cards = el("div", {class: "cards"});
+    RUNS.forEach((r, ri) => cards.appendChild(card(r, ri)));
+    panel.appendChild(cards);
+    panel.dataset.cell = cellKey(cell);
+    return drawAll();
+  }
+  // --- curves -----------------------------------------------------------------------
+  function curves() {
+    const qd = [], cov = [];
+    for (const r of RUNS) {
+      qd.push({x: r.curves.evaluations, y: r.curves.qd_score, mode: "lines", name: r.name});
+      cov.push({x: r.curves.evaluations, y: r.curves.coverage.map((v) => 100 * v), mode: "lines", name: r.name});
+    }
+    const lay = (y) => ({height: 320, margin: {l: 60, r: 10, t: 10, b: 40}, xaxis: {title: {text: "evaluations"}},
+                         yaxis: {title: {text: y}}, legend: {orientation: "h", y: -0.3}});
+    Plotly.newPlot("qd-curve", qd, lay("QD-score [s]"), {displaylogo: false});
+    Plotly.newPlot("coverage-curve", cov, lay("coverage [%]"), {displaylogo: false});
+  }
+
+  window.saqdExplorer = {state, runs: RUNS, select, drawAll};
+  drawAll().then(() => {
+    plots.forEach((div, ri) => {
+      div.on("plotly_click", (ev) => {
+        const p = ev.points && ev.points[0];
+        if (!p || p.customdata === undefined) return;
+        select(RUNS[ri].elites[p.customdata].cell);
+      });
+    });
+    curves();
+  });
+})();
