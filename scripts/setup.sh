@@ -4,6 +4,8 @@
 #   2. install the pinned packages (requirements.lock) and sa-qd itself (editable)
 #   3. build the sa_qd_msgs (and tf2_msgs) rosidl interfaces from the wheels into the environment
 #   4. check: import rclpy and the interfaces, one service call between two processes
+#   5. Debian's chromium + chromium-driver for the explorer's browser test (root with apt only;
+#      SA_QD_NO_BROWSER=1 skips)
 # Each step is skipped when its inputs have not changed (stamp files in the venv).
 # Usage: scripts/setup.sh [--force] [--relock]
 set -euo pipefail
@@ -18,7 +20,7 @@ for arg in "$@"; do
   case "$arg" in
     --force) FORCE=1 ;;
     --relock) RELOCK=1 ;;
-    -h|--help) sed -n '2,9p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,11p' "$0"; exit 0 ;;
     *) echo "setup.sh: unknown option '$arg' (expected --force or --relock)" >&2; exit 2 ;;
   esac
 done
@@ -107,5 +109,24 @@ from tf2_msgs.msg import TFMessage
 from visualization_msgs.msg import MarkerArray') \
   || fail "importing rclpy / sa_qd_msgs / the sa-qd packages"
 "$PY" "$ROOT/scripts/ros_selfcheck.py" || fail "a service call between two processes"
+
+STEP="browser"
+# The explorer's browser test (tests/report/test_explorer_browser.py) needs Debian's chromium and
+# chromium-driver: installed here when missing, as root with apt; otherwise that test skips, saying why.
+if command -v chromium >/dev/null 2>&1 && command -v chromedriver >/dev/null 2>&1; then
+  say "chromium and chromedriver present"
+elif [ "${SA_QD_NO_BROWSER:-0}" = 1 ]; then
+  say "SA_QD_NO_BROWSER=1: chromium not installed (the browser test will skip)"
+elif [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then
+  say "installing chromium and chromium-driver (apt) for the explorer's browser test"
+  mkdir -p "$ROOT/build"
+  if ! { DEBIAN_FRONTEND=noninteractive apt-get update -qq \
+         && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium chromium-driver; } \
+       > "$ROOT/build/apt-browser.log" 2>&1; then
+    say "apt could not install chromium (build/apt-browser.log): the browser test will skip"
+  fi
+else
+  say "chromium or chromedriver missing and not root with apt: the browser test will skip"
+fi
 STEP=""
 say "ready: $VENV (activate with: . $VENV/bin/activate)"

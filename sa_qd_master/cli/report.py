@@ -17,6 +17,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="do not re-run elites (skips the timeout classes and the replays)")
     p.add_argument("--classify-max", type=int, default=40, metavar="N",
                    help="elites at the time limit re-run per MAP-Elites archive (default 40)")
+    p.add_argument("--explore", action="store_true",
+                   help="also write an archive explorer page per behaviour space (explore/<space>/explore.html; "
+                        "re-runs every elite unless --no-replays)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -31,6 +34,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"sa-qd report: no such directory: {', '.join(missing)}", file=sys.stderr)
         return 2
     t0 = time.monotonic()
-    path = build_report(args.dirs, out, replays=not args.no_replays, classify_max=args.classify_max)
+    path = build_report(args.dirs, out, replays=not args.no_replays, classify_max=args.classify_max,
+                        explore=args.explore)
     print(f"report: {path} ({time.monotonic() - t0:.1f} s)")
     return 0

@@ -34,6 +34,7 @@ from pathlib import Path
 from sa_qd_master.report.context import ReportContext
 from sa_qd_master.report.discovery import discover
 from sa_qd_master.report.document import json_default
+from sa_qd_master.report.sections_explore import section_explore
 from sa_qd_master.report.sections_main import (
     section_archives,
     section_distortion,
@@ -68,7 +69,7 @@ _WRITERS: tuple[Callable[[ReportContext], None], ...] = (
 
 
 def build_report(dirs: Sequence[str | Path], out: str | Path, *, replays: bool = True,
-                 classify_max: int = 40) -> Path:
+                 classify_max: int = 40, explore: bool = False) -> Path:
     """Write ``<out>/report.md`` (+ ``figures/*.png``, ``report.json``) from the run
     directories under ``dirs``; returns the report's path.
 
@@ -77,10 +78,14 @@ def build_report(dirs: Sequence[str | Path], out: str | Path, *, replays: bool =
         out: Output directory (created).
         replays: Re-run elites (sections 7 and 8); False skips them (faster).
         classify_max: Most elites re-run per archive in section 7.
+        explore: Also write the archive explorer pages (``explore/<space>/explore.html``,
+            every elite re-run unless ``replays`` is False) and link them.
     """
     runs, notes = discover(dirs)
     ctx = ReportContext(runs, notes, Path(out), replays=replays, classify_max=classify_max)
+    ctx.explore = explore
     section_header(ctx)
+    section_explore(ctx)
     for heading, write in zip(SECTIONS, _WRITERS, strict=True):
         ctx.doc(heading, "")
         write(ctx)

@@ -38,6 +38,7 @@ class ReportContext:
         self.fig_dir.mkdir(parents=True, exist_ok=True)
         self.do_replays = replays
         self.classify_max = int(classify_max)
+        self.explore = False  # write the archive explorer pages (sections_explore)
         self.doc = Doc()
         self.data: dict[str, Any] = {}
         self.replayer = Replayer()
