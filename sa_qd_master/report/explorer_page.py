@@ -121,6 +121,7 @@ class ReRunCache:
             self.entries[self._key(run, i)] = [a, outcome, tr]
 
     def save(self) -> None:
+        self.path.parent.mkdir(parents=True, exist_ok=True)
         text = json.dumps({"format": _CACHE_FORMAT, "entries": self.entries}, separators=(",", ":"))
         fd, tmp = tempfile.mkstemp(dir=self.path.parent, suffix=".json.tmp")
         with os.fdopen(fd, "w", encoding="utf-8") as f:
@@ -172,11 +173,11 @@ def write_explorer(runs: Sequence[Run], out_dir: str | Path, *, resimulate: bool
                 log(f"{run.path}: {len(ids)} elites, re-running {len(todo)} ({len(known)} from {cache.path.name})")
             traces = {**known, **resimulate_elites(run, todo, procs=procs)}
             cache.put(run, traces)
+            if todo:
+                cache.save()  # each run's re-runs kept as soon as they are made
         datas.append(run_data(run, traces=traces))
     page = page_html(datas, title="sa-qd explorer: " + " | ".join(r.name for r in runs))
     out.mkdir(parents=True, exist_ok=True)
-    if resimulate:
-        cache.save()
     path = out / PAGE_NAME
     fd, tmp = tempfile.mkstemp(dir=out, suffix=".html.tmp")
     try:
