@@ -19,8 +19,22 @@
   };
   const fmt = (v, d) => (v === null || v === undefined ? "n/a" : Number(v).toFixed(d === undefined ? 4 : d));
   const cellKey = (cell) => cell.join(",");
+  // a flat list of rows of `stride` ints, each row the difference from the one before -> the values
+  const undelta = (arr, stride) => {
+    const out = arr.slice();
+    for (let k = stride; k < out.length; k++) out[k] += out[k - stride];
+    return out;
+  };
   const sameGrid = RUNS.every((r) => r.space.name === RUNS[0].space.name &&
                                     cellKey(r.dims) === cellKey(RUNS[0].dims));
+  for (const r of RUNS) {
+    for (const e of r.elites) {
+      if (!e.trace) continue;
+      e.trace.t = undelta(e.trace.t, 1);
+      e.trace.ee = undelta(e.trace.ee, 2);
+      if (e.trace.belief) e.trace.belief = undelta(e.trace.belief, e.scenario.goals.length);
+    }
+  }
   for (const r of RUNS) {
     r.byCell = new Map();
     for (const [i, e] of r.elites.entries()) r.byCell.set(cellKey(e.cell), i);
@@ -289,6 +303,7 @@
       const p1 = el("div", {class: "path-plot"}), p2 = el("div", {class: "belief-plot"});
       row.append(p1, p2);
       box.appendChild(row);
+      if (!e.trace.belief) p2.textContent = "one goal: the belief is 1 on it throughout";
       setTimeout(() => { pathPlot(p1, r, e); if (e.trace.belief) beliefPlot(p2, r, e); }, 0);
     } else {
       box.appendChild(el("p", {class: "empty"}, "no path: the page was made without re-running the elites"));
@@ -298,7 +313,8 @@
       if (e.gif.data) box.appendChild(el("img", {class: "gif", src: e.gif.data, alt: `elite ${e.id}`}));
     }
     box.appendChild(el("h4", {}, "scenario"));
-    box.appendChild(codeBlock("scenario-json", JSON.stringify(e.scenario, null, 1)));
+    box.appendChild(codeBlock("scenario-json", "{\n" + Object.entries(e.scenario).map(
+      ([k, v]) => ` ${JSON.stringify(k)}: ${JSON.stringify(v)}`).join(",\n") + "\n}\n"));
     box.appendChild(el("h4", {}, "re-run it"));
     box.appendChild(codeBlock("commands", commands(r, e)));
     box.appendChild(el("p", {class: "bag"}, e.bag ? `bag: ${e.bag}` : "bag: none recorded for this elite"));
@@ -306,7 +322,9 @@
   }
   function select(cell) {
     state.selected = cell.slice();
+    let layerChanged = false;
     for (let d = 2; d < cell.length; d++) {
+      layerChanged = layerChanged || state.layer[d] !== cell[d];
       state.layer[d] = cell[d];
       const s = $("layer-select-" + d);
       if (s) s.value = String(cell[d]);
@@ -320,7 +338,12 @@
     RUNS.forEach((r, ri) => cards.appendChild(card(r, ri)));
     panel.appendChild(cards);
     panel.dataset.cell = cellKey(cell);
-    return drawAll();
+    if (layerChanged) return drawAll();
+    // only the highlight moves: relayout the shapes, leave the marks as drawn
+    return Promise.all(RUNS.map((r, ri) => {
+      plots[ri].dataset.selectedCell = cellKey(cell);
+      return Plotly.relayout(plots[ri], {shapes: highlight(r)});
+    }));
   }
   // --- curves -----------------------------------------------------------------------
   function curves() {

@@ -7,7 +7,8 @@ assessment, outcome class, scenario, bag), its QD-score / coverage curves and, w
 re-running every elite in this process (:func:`resimulate_elites`: deterministic, so the
 re-run is the logged episode; each re-run's assessment is compared with the log and the
 page says so). Numbers are packed small for the page: positions in 0.1 mm, beliefs in
-1/1000, at most :data:`TRACE_POINTS` points per path.
+1/1000, times in ms, each point as its difference from the one before, at most
+:data:`TRACE_POINTS` points per path.
 """
 
 from __future__ import annotations
@@ -69,17 +70,24 @@ def _pack_trace(trace: dict[str, Any], n_goals: int) -> dict[str, Any]:
     n = len(ee)
     keep = np.unique(np.round(np.linspace(0, n - 1, min(n, TRACE_POINTS))).astype(int))
     out: dict[str, Any] = {
-        "t": [round(float(t[i]) * 1000) for i in keep],
-        "ee": np.round(ee[keep, :2] * 1e4).astype(int).ravel().tolist(),
+        "t": _delta(np.round(t[keep] * 1000).astype(int)[:, None]),
+        "ee": _delta(np.round(ee[keep, :2] * 1e4).astype(int)),
     }
     if "waypoints" in trace:
         wp = frame.base_to_paper(np.asarray(trace["waypoints"], dtype=float))
         out["wp"] = np.round(wp[:, :2] * 1e4).astype(int).ravel().tolist()
     beliefs = trace["belief"] + trace["belief"][-1:]
-    if any(b is not None for b in beliefs):
+    if n_goals > 1 and any(b is not None for b in beliefs):  # one goal: the belief is 1 throughout
         b = np.array([row if row is not None else [1.0 / n_goals] * n_goals for row in beliefs], dtype=float)
-        out["belief"] = np.round(b[keep] * 1000).astype(int).ravel().tolist()
+        out["belief"] = _delta(np.round(b[keep] * 1000).astype(int))
     return out
+
+
+def _delta(rows: np.ndarray) -> list[int]:
+    """(points, k) ints -> flat list, each row as its difference from the row before (the first
+    as is): small numbers for a smooth path. The page sums them back (``undelta`` in explorer.js)."""
+    d = np.diff(rows, axis=0, prepend=np.zeros((1, rows.shape[1]), dtype=rows.dtype))
+    return d.astype(int).ravel().tolist()
 
 
 def _rerun(job: tuple[dict[str, Any], str, str, float, str]) -> tuple[float, str, dict[str, Any]]:

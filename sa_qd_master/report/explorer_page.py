@@ -25,7 +25,7 @@ __all__ = ["PAGE_NAME", "page_html", "write_explorer"]
 
 PAGE_NAME = "explore.html"
 CACHE_NAME = "explore-cache.json"
-_CACHE_FORMAT = "sa-qd-explore-cache-1"
+_CACHE_FORMAT = "sa-qd-explore-cache-2"
 _CACHE_MAX_BYTES = 512 * 1024 * 1024
 
 _CSS = """
@@ -183,6 +183,7 @@ def write_explorer(runs: Sequence[Run], out_dir: str | Path, *, resimulate: bool
     try:
         with os.fdopen(fd, "w", encoding="utf-8") as f:
             f.write(page)
+        os.chmod(tmp, 0o644)  # a page to share, not mkstemp's 0600
         os.replace(tmp, path)
     finally:
         if os.path.exists(tmp):

@@ -55,7 +55,7 @@ def test_second_export_reuses_the_cache_and_a_damaged_cache_is_ignored(run_dir, 
     assert sa_qd_main(["explore", str(run_dir), "--out", str(out)]) == 0
     assert "re-running 0 " in capsys.readouterr().err
     assert _page_data(out / "explore.html") == first
-    (out / "explore-cache.json").write_text('{"format": "sa-qd-explore-cache-1", "entries": {"x": [1, "bogus", {}]}}')
+    (out / "explore-cache.json").write_text('{"format": "sa-qd-explore-cache-2", "entries": {"x": [1, "bogus", {}]}}')
     assert sa_qd_main(["explore", str(run_dir), "--out", str(out)]) == 0
     assert _page_data(out / "explore.html") == first
 
