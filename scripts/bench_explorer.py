@@ -6,7 +6,7 @@
 
 Load: from ``driver.get`` of the file:// page to the page's ready flag (every archive drawn),
 as the browser's navigation start to that flag. Click: a real click (selenium ActionChains)
-on an elite's mark until its panel is in the page and its path plot drawn. Prints the
+on an elite's cell until its panel is in the page and its path plot drawn. Prints the
 median and max over ``--repeat`` runs. ``--screenshots DIR`` also saves one PNG per view
 (archives, elite panel, outcome filter, difference view, curves) as explorer_*.png.
 Needs Debian's chromium and chromium-driver and selenium (the dev extra).
@@ -50,15 +50,16 @@ def load(d, page: Path) -> float:
 
 
 def click(d, run_index: int = 0) -> tuple[float, int]:
-    """Seconds from a real click on an elite's mark to its panel drawn; returns (s, elite id)."""
+    """Seconds from a real click on an elite's cell to its panel drawn; returns (s, elite id)."""
     from selenium.webdriver.common.action_chains import ActionChains
     from selenium.webdriver.support.ui import WebDriverWait
 
-    marks = d.find_elements("css selector", f"#archive-{run_index} .barlayer .point")
-    k = len(marks) // 2
-    eid = d.execute_script(f"const gd = document.getElementById('archive-{run_index}');"
-                           f"return window.saqdExplorer.runs[{run_index}].elites[gd.data[0].customdata[{k}]].id;")
-    ActionChains(d).move_to_element(marks[k]).perform()
+    elites = d.execute_script(f"return window.saqdExplorer.shown({run_index}).map((e) => [e.id, e.cell])")
+    eid, cell = elites[len(elites) // 2]
+    pos = d.execute_script(f"return window.saqdExplorer.cellCentre({run_index}, {cell!r})")
+    div = d.find_element("id", f"archive-{run_index}")
+    ActionChains(d).move_to_element_with_offset(
+        div, int(pos["x"] - div.size["width"] / 2), int(pos["y"] - div.size["height"] / 2)).perform()
     t0 = time.perf_counter()
     ActionChains(d).click().perform()
     WebDriverWait(d, 30, poll_frequency=0.005).until(lambda x: x.execute_script(

@@ -1,9 +1,11 @@
 // sa-qd archive explorer: draws the runs in the page's JSON (script#sa-qd-data) with plotly.js.
-// One bar per elite (its archive cell, coloured by assessment or another measure); a click
+// One coloured cell per elite (its archive cell, by assessment or another measure); a click
 // selects that cell in every run and opens the panel with each run's elite there.
 (function () {
   "use strict";
+  const timings = {script_start: performance.now()};
   const DATA = JSON.parse(document.getElementById("sa-qd-data").textContent);
+  timings.data_parsed = performance.now();
   const RUNS = DATA.runs;
   const CLASSES = DATA.outcome_classes;
   const CLASS_COLOURS = {"reached": "#2ca02c", "wrong goal": "#9467bd", "collision": "#d62728",
@@ -138,18 +140,22 @@
       yaxis: {title: {text: m1.name}, range: [m1.lo, m1.hi], zeroline: false},
     };
   }
-  function barTrace(r, ri, items, values, range, scale, title) {
-    const xs = [], base = [], ys = [], ws = [], text = [], cd = [];
-    for (const [idx, e] of items) {
-      const [x0, w0] = binBox(r, 0, e.cell[0]);
-      const [y0, h0] = e.cell.length > 1 ? binBox(r, 1, e.cell[1]) : [0, 1];
-      xs.push(x0 + w0 / 2); ws.push(w0); base.push(y0); ys.push(h0);
-      text.push(hover(r, e)); cd.push(idx);
-    }
-    return {type: "bar", x: xs, y: ys, base: base, width: ws, customdata: cd, hovertext: text,
-            hovertemplate: "%{hovertext}<extra></extra>", marker: {color: values, colorscale: scale,
-            cmin: range[0], cmax: range[1], line: {width: 0},
-            colorbar: {title: {text: title}, thickness: 12}}, name: r.name};
+  // One heatmap per archive layer: cell (row = bin of measure 1, column = bin of measure 0)
+  // holds its elite's value; empty cells are gaps. customdata: the elite's index in r.elites.
+  function cellTrace(r, items, values, range, scale, title, hoverOf) {
+    const nx = r.dims[0], ny = r.dims.length > 1 ? r.dims[1] : 1;
+    const centres = (d, n) => Array.from({length: n}, (_, b) => { const [lo, w] = binBox(r, d, b); return lo + w / 2; });
+    const xs = centres(0, nx), ys = ny > 1 || r.dims.length > 1 ? centres(1, ny) : [0.5];
+    const z = Array.from({length: ny}, () => new Array(nx).fill(null));
+    const text = Array.from({length: ny}, () => new Array(nx).fill(""));
+    const cd = Array.from({length: ny}, () => new Array(nx).fill(-1));
+    items.forEach(([idx, e], k) => {
+      const row = e.cell.length > 1 ? e.cell[1] : 0, col = e.cell[0];
+      z[row][col] = values[k]; text[row][col] = hoverOf(e, k); cd[row][col] = idx;
+    });
+    return {type: "heatmap", x: xs, y: ys, z: z, text: text, customdata: cd, hoverongaps: false,
+            hovertemplate: "%{text}<extra></extra>", colorscale: scale, zmin: range[0], zmax: range[1],
+            colorbar: {title: {text: title}, thickness: 12}, name: r.name};
   }
   function highlight(r) {
     if (!state.selected || !inLayer(state.selected)) return [];
@@ -158,14 +164,14 @@
     return [{type: "rect", x0: x0, x1: x0 + w0, y0: y0, y1: y0 + h0, line: {color: "#000", width: 3},
              fillcolor: "rgba(0,0,0,0)", name: "selected"}];
   }
-  const LAYOUT = {margin: {l: 60, r: 10, t: 10, b: 50}, bargap: 0, barmode: "overlay", height: 430,
+  const LAYOUT = {margin: {l: 60, r: 10, t: 10, b: 50}, height: 430,
                   plot_bgcolor: "#f4f4f4", showlegend: false, hovermode: "closest"};
   function drawArchive(r, ri) {
     const items = [];
     for (const [i, e] of r.elites.entries()) if (inLayer(e.cell) && !state.hidden.has(e.outcome)) items.push([i, e]);
     const range = colourRange();
     const title = state.colour === "a" ? "assessment [s]" : state.colour;
-    const trace = barTrace(r, ri, items, items.map(([, e]) => value(e)), range, "Viridis", title);
+    const trace = cellTrace(r, items, items.map(([, e]) => value(e)), range, "Viridis", title, (e) => hover(r, e));
     const layout = Object.assign({}, LAYOUT, axes(r), {shapes: highlight(r)});
     plots[ri].dataset.marks = String(items.length);
     plots[ri].dataset.selectedCell = state.selected ? cellKey(state.selected) : "";
@@ -186,8 +192,8 @@
       items.push([i, e]); diffs.push(e.a - base.elites[j].a);
     }
     const lim = Math.max(...RUNS.map((q) => q.time_limit));
-    const trace = barTrace(r, ri, items, diffs, [-lim, lim], "RdBu", "Δ assessment [s]");
-    trace.hovertext = items.map(([, e], k) => `Δ assessment (this − first run): ${fmt(diffs[k], 3)} s<br>` + hover(r, e));
+    const trace = cellTrace(r, items, diffs, [-lim, lim], "RdBu", "Δ assessment [s]",
+      (e, k) => `Δ assessment (this − first run): ${fmt(diffs[k], 3)} s<br>` + hover(r, e));
     const layout = Object.assign({}, LAYOUT, axes(r), {shapes: highlight(r)});
     plots[ri].dataset.marks = String(items.length);
     plots[ri].dataset.selectedCell = state.selected ? cellKey(state.selected) : "";
@@ -195,7 +201,10 @@
   }
   function drawAll() {
     const jobs = RUNS.map((r, ri) => (state.view === "difference" && ri > 0 ? drawDifference(r, ri) : drawArchive(r, ri)));
-    return Promise.all(jobs).then(() => { document.body.dataset.ready = "1"; });
+    return Promise.all(jobs).then(() => {
+      if (!timings.archives_drawn) timings.archives_drawn = performance.now();
+      document.body.dataset.ready = "1";
+    });
   }
 
   // --- the panel --------------------------------------------------------------------
@@ -358,12 +367,28 @@
     Plotly.newPlot("coverage-curve", cov, lay("coverage [%]"), {displaylogo: false});
   }
 
-  window.saqdExplorer = {state, runs: RUNS, select, drawAll};
+  // Where a cell is drawn (CSS px from the plot's top-left corner) and how many cells are drawn:
+  // for a person's click in tests and benchmarks.
+  function cellCentre(ri, cell) {
+    const r = RUNS[ri], fl = plots[ri]._fullLayout;
+    const [x0, w0] = binBox(r, 0, cell[0]);
+    const [y0, h0] = cell.length > 1 ? binBox(r, 1, cell[1]) : [0, 1];
+    return {x: fl.xaxis._offset + fl.xaxis.l2p(x0 + w0 / 2), y: fl.yaxis._offset + fl.yaxis.l2p(y0 + h0 / 2)};
+  }
+  function marks(ri) {
+    const gd = plots[ri];
+    return gd.data && gd.data[0] && gd.data[0].z ? gd.data[0].z.flat().filter((v) => v !== null).length : 0;
+  }
+  function shown(ri) {
+    const gd = plots[ri];
+    return gd.data[0].customdata.flat().filter((i) => i >= 0).map((i) => RUNS[ri].elites[i]);
+  }
+  window.saqdExplorer = {state, runs: RUNS, select, drawAll, timings, cellCentre, marks, shown};
   drawAll().then(() => {
     plots.forEach((div, ri) => {
       div.on("plotly_click", (ev) => {
         const p = ev.points && ev.points[0];
-        if (!p || p.customdata === undefined) return;
+        if (!p || p.customdata === undefined || p.customdata < 0) return;
         select(RUNS[ri].elites[p.customdata].cell);
       });
     });

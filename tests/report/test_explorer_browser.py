@@ -88,21 +88,26 @@ def _open(browser, page):
 
 
 def _marks(browser, i):
-    return browser.execute_script(f"return document.querySelectorAll('#archive-{i} .barlayer .point').length")
+    """Cells drawn in run ``i``'s archive (and, when there are any, the heatmap's picture is in the page)."""
+    n = browser.execute_script(f"return window.saqdExplorer.marks({i})")
+    pictures = browser.execute_script(f"return document.querySelectorAll('#archive-{i} .hm image').length")
+    assert pictures == (1 if n else 0)
+    return n
 
 
 def _click_elite(browser, run_index, eval_id):
-    """Click the mark of elite ``eval_id`` in run ``run_index`` as a user would."""
+    """Click the cell of elite ``eval_id`` in run ``run_index`` as a user would (a mouse click
+    at the cell's place on the screen)."""
     from selenium.webdriver.common.action_chains import ActionChains
     from selenium.webdriver.support.ui import WebDriverWait
 
-    k = browser.execute_script(
-        f"const gd = document.getElementById('archive-{run_index}');"
-        f"const runs = window.saqdExplorer.runs;"
-        f"return gd.data[0].customdata.findIndex((i) => runs[{run_index}].elites[i].id === {eval_id});")
-    assert k >= 0
-    mark = browser.find_elements("css selector", f"#archive-{run_index} .barlayer .point")[k]
-    ActionChains(browser).move_to_element(mark).pause(0.2).click().perform()
+    cell = browser.execute_script(
+        f"return window.saqdExplorer.runs[{run_index}].elites.find((e) => e.id === {eval_id}).cell")
+    pos = browser.execute_script(f"return window.saqdExplorer.cellCentre({run_index}, {json.dumps(cell)})")
+    div = browser.find_element("id", f"archive-{run_index}")
+    size = div.size
+    ActionChains(browser).move_to_element_with_offset(
+        div, int(pos["x"] - size["width"] / 2), int(pos["y"] - size["height"] / 2)).pause(0.2).click().perform()
     WebDriverWait(browser, 10).until(
         lambda d: d.find_elements("css selector", f".elite-card[data-run='{run_index}'][data-elite-id='{eval_id}']"))
 
@@ -160,10 +165,8 @@ def test_outcome_filter_hides_the_other_outcomes(pages, browser):
         if box.get_attribute("value") != keep:
             box.click()
     assert _marks(browser, 0) == counts[keep]
-    shown = browser.execute_script(
-        "const gd = document.getElementById('archive-0'); const r = window.saqdExplorer.runs[0];"
-        "return gd.data[0].customdata.map((i) => r.elites[i].outcome);")
-    assert set(shown) == {keep}
+    shown = browser.execute_script("return window.saqdExplorer.shown(0).map((e) => e.outcome)")
+    assert set(shown) == {keep} and len(shown) == counts[keep]
     assert _marks(browser, 1) == sum(e["outcome"] == keep for e in runs[1]["elites"])
 
 
