@@ -4,11 +4,11 @@
     .venv/bin/sa-qd explore RUN [RUN ...] --out x/
     .venv/bin/python scripts/bench_explorer.py x/explore.html [--repeat 5] [--screenshots docs/results/figures]
 
-Load: from ``driver.get`` of the file:// page to the page's ready flag (every archive drawn),
-as the browser's navigation start to that flag. Click: a real click (selenium ActionChains)
+Load: the browser's navigation start to the page's ready flag (every archive drawn), for the
+first load in a fresh browser and for the later ones (median, max). Click: a real click (selenium ActionChains)
 on an elite's cell until its panel is in the page and its path plot drawn. Prints the
-median and max over ``--repeat`` runs. ``--screenshots DIR`` also saves one PNG per view
-(archives, elite panel, outcome filter, difference view, curves) as explorer_*.png.
+figures over ``--repeat`` runs. ``--screenshots DIR`` also saves one PNG per view
+(archives, elite panel, third-axis layer, outcome filter, difference view, curves) as explorer_*.png.
 Needs Debian's chromium and chromium-driver and selenium (the dev extra).
 """
 
@@ -89,14 +89,24 @@ def screenshots(d, page: Path, out: Path) -> list[Path]:
     time.sleep(0.5)
     d.execute_script("document.getElementById('panel').scrollIntoView()")
     shot("elite", "panel")
+    layers = d.find_elements("css selector", "select[id^=layer-select-]")
+    if layers:  # the last bin of the third axis (the obstacle study: the collision layer)
+        sel = Select(layers[0])
+        sel.select_by_index(len(sel.options) - 1)
+        shot("layer", "archives")
     boxes = d.find_elements("css selector", "#outcome-filter input")
+    counts = d.execute_script("const c = {}; for (const r of window.saqdExplorer.runs) for (const e of r.elites)"
+                              " c[e.outcome] = (c[e.outcome] || 0) + 1; return c;")
+    rare = min(counts, key=counts.get)
     for b in boxes:
-        if b.get_attribute("value") != "collision":
+        if b.get_attribute("value") != rare:
             b.click()
-    shot("filter-collision", "archives")
+    shot("filter", "archives")
     for b in boxes:
         if not b.is_selected():
             b.click()
+    if layers:
+        Select(layers[0]).select_by_index(0)
     if d.find_elements("id", "view-select"):
         Select(d.find_element("id", "view-select")).select_by_value("difference")
         shot("difference", "archives")
@@ -127,8 +137,9 @@ def main() -> int:
         lib = len(__import__("plotly.offline", fromlist=["get_plotlyjs"]).get_plotlyjs().encode())
         print(f"page: {args.page} {size / 1e6:.2f} MB ({(size - lib) / 1e6:.2f} MB beyond plotly.js "
               f"{lib / 1e6:.2f} MB); elites per run {elites}")
-        print(f"load (navigation start -> archives drawn): median {statistics.median(loads):.3f} s, "
-              f"max {max(loads):.3f} s over {len(loads)}")
+        warm = loads[1:] or loads
+        print(f"load (navigation start -> archives drawn): first (fresh browser) {loads[0]:.3f} s; "
+              f"then median {statistics.median(warm):.3f} s, max {max(warm):.3f} s over {len(warm)}")
         print(f"click (mark -> panel with path drawn): median {statistics.median(clicks):.3f} s, "
               f"max {max(clicks):.3f} s over {len(clicks)}")
         print(f"console errors: {len(errors)}")

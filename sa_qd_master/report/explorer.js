@@ -172,10 +172,14 @@
     const range = colourRange();
     const title = state.colour === "a" ? "assessment [s]" : state.colour;
     const trace = cellTrace(r, items, items.map(([, e]) => value(e)), range, "Viridis", title, (e) => hover(r, e));
-    const layout = Object.assign({}, LAYOUT, axes(r), {shapes: highlight(r)});
+    const layout = Object.assign({}, LAYOUT, axes(r), {shapes: highlight(r), annotations: emptyNote(items)});
     plots[ri].dataset.marks = String(items.length);
     plots[ri].dataset.selectedCell = state.selected ? cellKey(state.selected) : "";
     return Plotly.react(plots[ri], [trace], layout, {displaylogo: false, responsive: true});
+  }
+  function emptyNote(items) {
+    return items.length ? [] : [{text: "no elite here (this layer / these outcomes)", showarrow: false,
+                                 xref: "paper", yref: "paper", x: 0.5, y: 0.5, font: {size: 14, color: "#777"}}];
   }
   function drawDifference(r, ri) {
     if (!sameGrid) {
@@ -191,10 +195,10 @@
       if (j === undefined) continue;
       items.push([i, e]); diffs.push(e.a - base.elites[j].a);
     }
-    const lim = Math.max(...RUNS.map((q) => q.time_limit));
+    const lim = Math.max(1, ...diffs.map(Math.abs));  // symmetric about 0
     const trace = cellTrace(r, items, diffs, [-lim, lim], "RdBu", "Δ assessment [s]",
       (e, k) => `Δ assessment (this − first run): ${fmt(diffs[k], 3)} s<br>` + hover(r, e));
-    const layout = Object.assign({}, LAYOUT, axes(r), {shapes: highlight(r)});
+    const layout = Object.assign({}, LAYOUT, axes(r), {shapes: highlight(r), annotations: emptyNote(items)});
     plots[ri].dataset.marks = String(items.length);
     plots[ri].dataset.selectedCell = state.selected ? cellKey(state.selected) : "";
     return Plotly.react(plots[ri], [trace], layout, {displaylogo: false, responsive: true});
@@ -266,11 +270,17 @@
     for (let k = 0; k < tr.ee.length; k += 2) { x.push(tr.ee[k] / 1e4); y.push(tr.ee[k + 1] / 1e4); }
     traces.push({x, y, mode: "lines", name: "end effector", line: {color: "#1f77b4", width: 2},
                  text: tr.t.map((ms) => `t = ${(ms / 1000).toFixed(2)} s`), hoverinfo: "text+x+y"});
-    Plotly.newPlot(div, traces, {height: 300, margin: {l: 50, r: 10, t: 25, b: 40}, shapes,
+    // the goal region, the goals, the obstacle and every drawn point, with a margin
+    const xsAll = [0, 0.25, ...traces.flatMap((t) => t.x)], ysAll = [0, 0.2, ...traces.flatMap((t) => t.y)];
+    if (sc.obstacle) { xsAll.push(sc.obstacle.x - sc.obstacle.radius, sc.obstacle.x + sc.obstacle.radius);
+                       ysAll.push(sc.obstacle.y - sc.obstacle.radius, sc.obstacle.y + sc.obstacle.radius); }
+    const pad = 0.03;
+    Plotly.newPlot(div, traces, {height: 320, margin: {l: 50, r: 10, t: 25, b: 40}, shapes,
       title: {text: "top view (paper frame)", font: {size: 12}},
-      xaxis: {title: {text: "x, lateral [m]"}, range: [-0.06, 0.31], scaleanchor: "y"},
-      yaxis: {title: {text: "y, depth [m]"}, range: [-0.12, 0.26]},
-      legend: {orientation: "h", y: -0.25}}, {displaylogo: false});
+      xaxis: {title: {text: "x, lateral [m]"}, range: [Math.min(...xsAll) - pad, Math.max(...xsAll) + pad],
+              scaleanchor: "y"},
+      yaxis: {title: {text: "y, depth [m]"}, range: [Math.min(...ysAll) - pad, Math.max(...ysAll) + 0.05]},
+      legend: {orientation: "h", y: -0.25}}, {displaylogo: false, displayModeBar: false});
   }
   function beliefPlot(div, r, e) {
     const tr = e.trace, n = e.scenario.goals.length;
@@ -283,7 +293,7 @@
     Plotly.newPlot(div, traces, {height: 300, margin: {l: 50, r: 10, t: 25, b: 40},
       title: {text: "belief over time", font: {size: 12}},
       xaxis: {title: {text: "time [s]"}}, yaxis: {title: {text: "belief"}, range: [-0.02, 1.02]},
-      legend: {orientation: "h", y: -0.25}}, {displaylogo: false});
+      legend: {orientation: "h", y: -0.25}}, {displaylogo: false, displayModeBar: false});
   }
   function card(r, ri) {
     const box = el("div", {class: "elite-card", "data-run": String(ri)});
@@ -299,7 +309,7 @@
     const facts = el("p");
     facts.appendChild(el("span", {class: "elite-id"}, `evaluation ${e.id}`));
     facts.appendChild(document.createTextNode(` — assessment ${fmt(e.a, 3)} s, outcome ${e.outcome}` +
-      (e.outcome_detail ? ` (${e.outcome_detail})` : "") + ", " +
+      (e.outcome_detail && e.outcome_detail !== e.outcome ? ` (${e.outcome_detail})` : "") + ", " +
       r.space.measures.map((m, d) => `${m.name} ${fmt(e.m[d], 4)}`).join(", ")));
     box.appendChild(facts);
     if (e.rerun_matches !== undefined) {
