@@ -101,7 +101,8 @@ def screenshots(d, page: Path, out: Path) -> list[Path]:
     for b in boxes:
         if b.get_attribute("value") != rare:
             b.click()
-    shot("filter", "archives")
+    d.execute_script("window.scrollTo(0, 0)")
+    shot("filter")  # the whole window: the controls with the filter too
     for b in boxes:
         if not b.is_selected():
             b.click()
