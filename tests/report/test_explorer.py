@@ -74,3 +74,30 @@ def test_report_links_its_explorer_page(run_dir, tmp_path):
     page = tmp_path / "report" / "explore" / "distance-variation-2g" / "explore.html"
     assert page.is_file()
     assert len(_page_data(page)["runs"]) == 1
+
+
+def test_a_summary_pages_like_its_run_and_gifs_named_after_an_elite_are_embedded(run_dir, tmp_path):
+    import base64
+    import shutil
+
+    from sa_qd_master.runs.summary import write_summary
+
+    summary = write_summary(run_dir, tmp_path / "summary" / "trial-0")
+    (run,), _ = discover([run_dir])
+    (srun,), _ = discover([summary])
+    assert srun.is_summary
+    ids = [int(i) for i in run.elites()["eval_id"]]
+    full, short = run_data(run, traces=resimulate_elites(run, ids)), run_data(srun, traces=resimulate_elites(srun, ids))
+    assert short["rerun"]["mismatches"] == 0
+    assert [(e["id"], e["cell"], e["outcome"], e["trace"]) for e in short["elites"]] == \
+        [(e["id"], e["cell"], e["outcome"], e["trace"]) for e in full["elites"]]
+    # a GIF named after an elite, as `sa-qd replay BAG --video` would write next to the run
+    copy = tmp_path / "copy"
+    shutil.copytree(run_dir, copy)
+    gif = base64.b64decode("R0lGODlhAQABAIAAAAAAAP///yH5BAEAAAAALAAAAAABAAEAAAIBRAA7")
+    (copy / "videos").mkdir()
+    (copy / "videos" / f"eval_{ids[0]}_w1.gif").write_bytes(gif)
+    (crun,), _ = discover([copy])
+    entry = next(e for e in run_data(crun)["elites"] if e["id"] == ids[0])
+    assert entry["gif"]["data"] == "data:image/gif;base64," + base64.b64encode(gif).decode()
+    assert all("gif" not in e for e in run_data(crun)["elites"] if e["id"] != ids[0])
