@@ -232,6 +232,8 @@
     wrap.append(b, pre);
     return wrap;
   }
+  // a path as one shell word
+  const shq = (p) => (/^[A-Za-z0-9_./=:+-]+$/.test(p) ? p : "'" + p.replace(/'/g, "'\\''") + "'");
   function commands(r, e) {
     const c = r.config;
     const file = `elite-${e.id}.json`;
@@ -241,7 +243,7 @@
                    `sa-qd evaluate ${file} ${flags.join(" ")} --plot elite-${e.id}.png`,
                    `# through a running worker (sa-qd worker), which records a bag:`,
                    `sa-qd evaluate ${file} --policy ${c.policy} --transport ros`];
-    lines.push(`sa-qd replay ${e.bag || "BAG"} --video elite-${e.id}.gif` + (e.bag ? "" : "   # BAG: the bag the worker wrote"));
+    lines.push(`sa-qd replay ${e.bag ? shq(e.bag) : "BAG"} --video elite-${e.id}.gif` + (e.bag ? "" : "   # BAG: the bag the worker wrote"));
     return lines.join("\n");
   }
   function pathPlot(div, r, e) {

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import base64
 import math
+import re
 from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
@@ -134,8 +135,6 @@ def _curves(run: Run) -> dict[str, list[float]]:
 def _gifs(run: Run, eval_ids: set[int]) -> dict[int, dict[str, str]]:
     """GIFs in the run directory named after an elite (``eval_<id>...gif``, as the bags are):
     {eval_id: {"path", "data" (a data: URI, when at most MAX_GIF_BYTES)}}."""
-    import re
-
     out: dict[int, dict[str, str]] = {}
     for p in sorted(Path(run.path).rglob("eval_*.gif"))[:1000]:
         m = re.match(r"eval_(\d+)", p.name)
