@@ -195,3 +195,24 @@ def test_side_by_side_highlights_the_same_cell_in_both(pages, browser):
     Select(browser.find_element("id", "view-select")).select_by_value("difference")
     assert _marks(browser, 1) == len(both)
     assert _errors(browser) == []
+
+
+def test_collision_layers_of_the_committed_obstacle_summaries(browser, tmp_path):
+    """The obstacle study's third axis: the layer selector shows each layer's elites only
+    (pages from the committed summaries, without re-running: seconds)."""
+    from pathlib import Path
+
+    from selenium.webdriver.support.ui import Select
+
+    root = Path(__file__).resolve().parents[2] / "results" / "paper-budget" / "obstacle" / "obstacle-1g"
+    runs = [root / "map-elites-ho" / "trial-0", root / "map-elites-blend-timid" / "trial-0"]
+    if not all((r / "summary.json").is_file() for r in runs):
+        pytest.skip("the committed obstacle summaries are not in this checkout")
+    assert sa_qd_main(["explore", *map(str, runs), "--out", str(tmp_path), "--no-resimulate"]) == 0
+    _open(browser, tmp_path / "explore.html")
+    data = browser.execute_script("return window.saqdExplorer.runs.map((r) => r.elites.map((e) => e.cell[2]))")
+    for layer in (1, 0):
+        Select(browser.find_element("id", "layer-select-2")).select_by_value(str(layer))
+        assert [_marks(browser, i) for i in (0, 1)] == [sum(c == layer for c in cells) for cells in data]
+    assert all(set(cells) <= {0, 1} for cells in data)  # every elite is in one of the two layers
+    assert _errors(browser) == []
