@@ -5,7 +5,7 @@
     sa-qd experiment resume DIR        # the trials recorded in DIR/experiment.toml
 
 Common: ``--out DIR --transport local|ros --procs P --seed S --rate HZ --sim MODE --set K=V
---first-trial K --dry-run``. Finished trials are skipped, unfinished ones resumed.
+--first-trial K --dry-run --progress``. Finished trials are skipped, unfinished ones resumed.
 """
 
 from __future__ import annotations
@@ -14,7 +14,11 @@ import argparse
 import sys
 from typing import Any
 
-from sa_qd_master.cli.shared_flags import add_transport_arguments, make_evaluator
+from sa_qd_master.cli.evaluators import make_evaluator
+from sa_qd_worker.cli.shared_flags import add_policy_flag, add_progress_flag, add_sim_flag, add_transport_arguments
+
+#: Why ``experiment`` defaults to ``--transport local`` (``master``: ``ros``; see sa_qd_master/cli/master.py).
+TRANSPORT_WHY = "the paper's trials on this machine's cores, no ROS needed; scripts/paper_budget.sh relies on it"
 
 
 def _common(p: argparse.ArgumentParser, experiment: str | None) -> None:
@@ -32,16 +36,19 @@ def _common(p: argparse.ArgumentParser, experiment: str | None) -> None:
         p.add_argument("--seed", type=int, default=0, help="base seed; trial i uses seed + i (default 0)")
         p.add_argument("--rate", dest="rate_hz", type=float, default=None,
                        help="control rate [Hz] (default: the worker's)")
-        p.add_argument("--sim", default="kinematic", help="kinematic | dynamic (default kinematic)")
+        add_sim_flag(p)
         p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                        help="config override for every trial, e.g. --set map_elites.n_init=50 (repeatable)")
-    add_transport_arguments(p, default="local")
+    add_transport_arguments(p, default="local", why=TRANSPORT_WHY)
     p.add_argument("--dry-run", action="store_true", help="print the plan and each trial's state, run nothing")
     p.add_argument("--no-plots", action="store_true", help="no heatmap.png / qd_score.png per trial")
-    p.add_argument("--progress", action="store_true", help="per-trial progress bar on a TTY")
+    add_progress_flag(p, default=False, what="each trial's progress line and summary (as sa-qd master's)",
+                      why="off by default, the trial lines and the results table are the output")
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
+    from sa_qd_master.runs.config import ALGORITHMS, POLICIES
+    from sa_qd_master.runs.experiment_plan import space_choices
     from sa_qd_master.runs.experiments import OBSTACLE_POLICIES, TABLE1_ALGORITHMS, TABLE1_SPACES
 
     sub = p.add_subparsers(dest="experiment", metavar="EXPERIMENT")
@@ -49,22 +56,25 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                        description="The paper's Table 1: 3 behaviour spaces x MAP-Elites, CMA-ES, random "
                                    "(+ CMA-ME, CMA-MAE), 5 trials of 10,000 evaluations.")
     _common(t, "table1")
-    t.add_argument("--algorithms", nargs="+", default=list(TABLE1_ALGORITHMS), metavar="ALG",
-                   help=f"default: {' '.join(TABLE1_ALGORITHMS)}")
-    t.add_argument("--spaces", nargs="+", default=list(TABLE1_SPACES), metavar="SPACE-Ng",
-                   help=f"default: {' '.join(TABLE1_SPACES)}")
-    t.add_argument("--policy", default="ho", help="assistance policy (default ho)")
+    t.add_argument("--algorithms", nargs="+", choices=ALGORITHMS, default=list(TABLE1_ALGORITHMS), metavar="ALG",
+                   help=f"search algorithms, of: {', '.join(ALGORITHMS)} (default: {' '.join(TABLE1_ALGORITHMS)})")
+    t.add_argument("--spaces", nargs="+", choices=space_choices(), default=list(TABLE1_SPACES),
+                   metavar="SPACE[-Ng]",
+                   help=f"behaviour spaces with their number of goals, as sa-qd master --space takes them "
+                        f"(a bare name: its default goals; default: {' '.join(TABLE1_SPACES)})")
+    add_policy_flag(t, POLICIES, default="ho", help="assistance policy (default ho)")
     o = sub.add_parser("obstacle", help="the appendix: HO vs blending around an obstacle",
                        description="The appendix: space obstacle (1 goal + sphere), MAP-Elites, one run "
                                    "of 20,000 evaluations per policy.")
     _common(o, "obstacle")
-    o.add_argument("--policies", nargs="+", default=list(OBSTACLE_POLICIES), metavar="POLICY",
-                   help=f"default: {' '.join(OBSTACLE_POLICIES)}")
-    o.add_argument("--algorithm", default="map-elites", help="search algorithm (default map-elites)")
+    o.add_argument("--policies", nargs="+", choices=POLICIES, default=list(OBSTACLE_POLICIES), metavar="POLICY",
+                   help=f"assistance policies, of: {', '.join(POLICIES)} (default: {' '.join(OBSTACLE_POLICIES)})")
+    o.add_argument("--algorithm", choices=ALGORITHMS, default="map-elites", metavar="ALGORITHM",
+                   help=f"search algorithm, one of: {', '.join(ALGORITHMS)} (default map-elites)")
     r = sub.add_parser("resume", help="run the trials recorded in DIR/experiment.toml",
                        description="Run exactly the trials recorded in DIR/experiment.toml (finished "
                                    "ones are skipped).")
-    r.add_argument("dir", metavar="DIR")
+    r.add_argument("dir", metavar="DIR", help="an experiment directory (holding experiment.toml)")
     _common(r, None)
 
 

@@ -9,32 +9,67 @@ import sys
 import time
 from pathlib import Path
 
-from sa_qd_master.cli.shared_flags import add_transport_arguments, make_evaluator
+from sa_qd_master.cli.evaluators import make_evaluator
 from sa_qd_master.search.registry import ALGORITHM_NAMES
 from sa_qd_worker.cli.flag_types import seconds
+from sa_qd_worker.cli.shared_flags import add_policy_flag, add_progress_flag, add_sim_flag, add_transport_arguments
+
+#: Why ``master`` defaults to ``--transport ros`` while ``experiment`` and ``evaluate`` default to
+#: ``local`` (kept: scripts/master.sh and docker/compose.yaml start a master for ROS workers).
+TRANSPORT_WHY = "the master drives ROS workers, e.g. scripts/master.sh, docker compose"
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
+    from sa_qd_master.runs.config import POLICIES
+    from sa_qd_master.runs.experiment_plan import space_choices
+    from sa_qd_master.search import spaces
+
+    goal_counts = sorted({g for name in spaces.SPACE_NAMES for g in spaces.allowed_goals(name)})
     p.add_argument("--config", metavar="FILE", help="run configuration (TOML); flags below override it")
-    p.add_argument("--algorithm", help=" | ".join(ALGORITHM_NAMES))
-    p.add_argument("--space", help="distance-rationality | distance-variation | obstacle")
-    p.add_argument("--goals", type=int, help="number of goals (2 or 3; 1 for obstacle)")
+    p.add_argument("--algorithm", choices=ALGORITHM_NAMES, metavar="ALGORITHM",
+                   help=f"search algorithm; one of: {', '.join(ALGORITHM_NAMES)}")
+    p.add_argument("--space", choices=space_choices(), metavar="SPACE[-Ng]",
+                   help=f"behaviour space: {', '.join(spaces.SPACE_NAMES)}, alone or with its number of goals "
+                        "as in sa-qd experiment --spaces (distance-variation-3g = --space distance-variation "
+                        "--goals 3)")
+    p.add_argument("--goals", type=int, choices=goal_counts,
+                   help="number of goals (2 or 3 for distance-*; 1 for obstacle; default the space's first)")
     p.add_argument("--evaluations", type=int, help="evaluation budget")
     p.add_argument("--seed", type=int, help="run seed")
-    p.add_argument("--policy", help="ho | ho-nolinear | blend-timid | blend-aggressive | ... | external (the "
-                                    "workers' own node: workers with --assist external, --transport ros)")
+    add_policy_flag(p, POLICIES, default=None,
+                    help="assistance policy (external: the workers' own node; workers started with --policy "
+                         "external, --transport ros)")
     p.add_argument("--rate", dest="rate_hz", type=float, help="control rate [Hz] (default: the worker's)")
-    p.add_argument("--sim", help="kinematic | dynamic")
+    add_sim_flag(p, default=None)
     p.add_argument("--set", action="append", metavar="KEY=VALUE", default=None,
                    help="override any config key, e.g. --set map_elites.n_init=50 (repeatable)")
     p.add_argument("--out", metavar="DIR", help="run directory (default runs/<algorithm>-<space>-...)")
     p.add_argument("--resume", metavar="DIR", help="continue the run in DIR from its checkpoint")
-    add_transport_arguments(p, default="ros")
+    add_transport_arguments(p, default="ros", why=TRANSPORT_WHY)
     p.add_argument("--no-plots", action="store_true", help="skip heatmap.png / qd_score.png")
-    p.add_argument("--quiet", action="store_true", help="no progress line or summary")
+    add_progress_flag(p, default=True, what="progress line and summary (--no-progress: only warnings on stderr)",
+                      why="one run, watched", old_quiet=True)
     p.add_argument("--progress-every", type=seconds(lo_open=True), default=10.0, metavar="S",
                    help="a progress line every S seconds when stderr is not a terminal (and on /rosout) "
                         "(default 10)")
+
+
+def split_space(space: str | None, goals: int | None) -> tuple[str | None, int | None]:
+    """``--space`` and ``--goals`` as (space, goals): ``distance-variation-3g`` is
+    (``distance-variation``, 3).
+
+    Raises:
+        ValueError: the label's number of goals and ``--goals`` disagree.
+    """
+    from sa_qd_master.runs.experiment_plan import parse_space_label
+    from sa_qd_master.search import spaces
+
+    if space is None or space in spaces.SPACE_NAMES:
+        return space, goals
+    name, label_goals = parse_space_label(space, "--space")
+    if goals is not None and goals != label_goals:
+        raise ValueError(f"--space {space} has {label_goals} goals, --goals says {goals}")
+    return name, label_goals
 
 
 def _default_out(cfg) -> Path:
@@ -48,6 +83,7 @@ def run(args: argparse.Namespace) -> int:
     values = {k: getattr(args, k) for k in ("config", "algorithm", "space", "goals", "evaluations",
                                              "seed", "policy", "rate_hz", "sim", "set")}
     try:
+        values["space"], values["goals"] = split_space(args.space, args.goals)
         if args.resume:
             run_dir = Path(args.resume)
             if not (run_dir / "config.toml").is_file():
@@ -63,7 +99,7 @@ def run(args: argparse.Namespace) -> int:
             raise ConfigError(f"--procs: expected >= 0, got {args.procs}")
         if cfg.policy == "external" and args.transport == "local":
             raise ConfigError("policy external: the workers' own assistance node needs --transport ros "
-                              "(workers started with --assist external)")
+                              "(workers started with --policy external)")
     except (ConfigError, ValueError, OSError) as exc:
         print(f"sa-qd master: {exc}", file=sys.stderr)
         return 2
@@ -77,7 +113,7 @@ def run(args: argparse.Namespace) -> int:
     stderr_handler = logging.StreamHandler(sys.stderr)
     stderr_handler.setFormatter(logging.Formatter("[sa-qd master %(asctime)s] %(levelname)s: %(message)s",
                                                   "%H:%M:%S"))
-    stderr_handler.setLevel(logging.WARNING if args.quiet else logging.INFO)
+    stderr_handler.setLevel(logging.INFO if args.progress else logging.WARNING)
     handlers: list[logging.Handler] = [stderr_handler]
     log.addHandler(stderr_handler)
     try:
@@ -95,7 +131,7 @@ def run(args: argparse.Namespace) -> int:
     previous_term = signal.signal(signal.SIGTERM, signal.default_int_handler)
     try:
         summary = run_search(None if args.resume and cfg is None else cfg, evaluator, run_dir,
-                             resume=bool(args.resume), progress=not args.quiet, plots=not args.no_plots,
+                             resume=bool(args.resume), progress=args.progress, plots=not args.no_plots,
                              progress_every_s=args.progress_every, progress_sink=sink)
     except KeyboardInterrupt:
         print(f"sa-qd master: interrupted; continue with: sa-qd master --resume {run_dir}", file=sys.stderr)

@@ -47,6 +47,7 @@ from sa_qd_master.search.base import SearchBase
 from sa_qd_master.search.pyribs_emitters import X0_RULES
 from sa_qd_worker.sim.episode import RATE_LIMITS_HZ
 from sa_qd_worker.sim.human_model import ADVANCE_RULES, DEFAULT_ADVANCE_RULE
+from sa_qd_worker.sim.sim_modes import SIM_MODES
 
 __all__ = [
     "ADVANCE_RULES",
@@ -69,9 +70,9 @@ __all__ = [
 
 ALGORITHMS = registry.ALGORITHM_NAMES
 #: The built-in policies, and ``external``: whatever node the workers drive (workers started
-#: with ``--assist external``; ROS transport only).
+#: with ``--policy external``; ROS transport only).
 POLICIES = (*POLICY_NAMES, "external")
-SIMS = ("kinematic", "dynamic")
+SIMS = SIM_MODES
 RANKERS = ("imp", "2imp", "obj", "2obj", "rd", "2rd")
 RESTARTS = ("bipop", "ipop", "reference")
 

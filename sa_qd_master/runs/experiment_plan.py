@@ -33,6 +33,7 @@ __all__ = [
     "plan_from_file",
     "plan_obstacle",
     "plan_table1",
+    "space_choices",
     "space_label",
     "write_plan",
 ]
@@ -61,8 +62,17 @@ def space_label(space: str, goals: int) -> str:
     return f"{space}-{goals}g"
 
 
-def parse_space_label(label: str) -> tuple[str, int]:
-    """(space, goals) of ``"<space>-<goals>g"``, or of a bare space name (its default goals).
+def space_choices() -> tuple[str, ...]:
+    """What ``--space`` / ``--spaces`` accept: every space name, then every ``<space>-<goals>g``."""
+    from sa_qd_master.search import spaces
+
+    return (*spaces.SPACE_NAMES,
+            *(space_label(name, g) for name in spaces.SPACE_NAMES for g in spaces.allowed_goals(name)))
+
+
+def parse_space_label(label: str, flag: str = "--spaces") -> tuple[str, int]:
+    """(space, goals) of ``"<space>-<goals>g"``, or of a bare space name (its default goals);
+    ``flag`` names the flag in messages.
 
     Raises:
         ConfigError: Unknown space or unsupported number of goals.
@@ -72,12 +82,12 @@ def parse_space_label(label: str) -> tuple[str, int]:
     m = re.fullmatch(r"(.+)-(\d+)g", label.strip())
     name, goals = (m.group(1), int(m.group(2))) if m else (label.strip(), None)
     if name not in spaces.SPACE_NAMES:
-        raise ConfigError(f"--spaces {label!r}: unknown space (known: "
+        raise ConfigError(f"{flag} {label!r}: unknown space (known: "
                           f"{', '.join(spaces.SPACE_NAMES)}; write e.g. distance-variation-3g)")
     allowed = spaces.allowed_goals(name)
     goals = allowed[0] if goals is None else goals
     if goals not in allowed:
-        raise ConfigError(f"--spaces {label!r}: space {name} supports {list(allowed)} goals, got {goals}")
+        raise ConfigError(f"{flag} {label!r}: space {name} supports {list(allowed)} goals, got {goals}")
     return name, goals
 
 

@@ -16,13 +16,21 @@ import numpy as np
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
+    from sa_qd_assist.core.scenario import N_GOALS_RANGE
+    from sa_qd_assist.policies.registry import POLICY_NAMES
+    from sa_qd_worker.cli.shared_flags import add_policy_flag
+    from sa_qd_worker.sim.sim_modes import SIM_MODES
+
     p.add_argument("what", choices=("eval",), help="eval: in-process evaluation speed")
-    p.add_argument("--n", type=int, default=40, help="scenarios per configuration")
-    p.add_argument("--policy", default="ho")
-    p.add_argument("--rates", type=float, nargs="+", default=[10.0, 20.0, 40.0])
-    p.add_argument("--modes", nargs="+", default=["kinematic", "dynamic"])
-    p.add_argument("--goals", type=int, default=2)
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--n", type=int, default=40, help="scenarios per configuration (default 40)")
+    add_policy_flag(p, POLICY_NAMES, default="ho", help="assistance policy (default ho)")
+    p.add_argument("--rates", type=float, nargs="+", default=[10.0, 20.0, 40.0], metavar="HZ",
+                   help="control rates [Hz] (default 10 20 40)")
+    p.add_argument("--modes", nargs="+", choices=SIM_MODES, default=list(SIM_MODES), metavar="SIM",
+                   help=f"simulation modes, of: {', '.join(SIM_MODES)} (default both)")
+    p.add_argument("--goals", type=int, choices=range(N_GOALS_RANGE[0], N_GOALS_RANGE[1] + 1), default=2,
+                   help="goals per random scenario (default 2)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the random scenarios (default 0)")
 
 
 def _scenarios(n: int, goals: int, seed: int):

@@ -11,6 +11,8 @@ import time
 from pathlib import Path
 
 from sa_qd_assist.policies.registry import POLICY_NAMES
+from sa_qd_worker.cli.flag_types import seconds
+from sa_qd_worker.cli.shared_flags import add_deprecated_spelling, add_policy_flag, add_sim_flag, add_transport_flag
 from sa_qd_worker.sim.human_model import ADVANCE_RULES, DEFAULT_ADVANCE_RULE
 
 POLICIES = POLICY_NAMES
@@ -18,9 +20,8 @@ POLICIES = POLICY_NAMES
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("scenario", help="scenario JSON file (see README: goals, human_goal, disturbances, obstacle)")
-    p.add_argument("--policy", choices=POLICIES, default="ho", help="assistance policy (default ho)")
-    p.add_argument("--sim", choices=("kinematic", "dynamic"), default="kinematic",
-                   help="kinematic (default, joint velocities integrated) or dynamic (full physics)")
+    add_policy_flag(p, POLICIES, default="ho", help="assistance policy (default ho)")
+    add_sim_flag(p)
     p.add_argument("--rate", type=float, default=None, metavar="HZ", help="control rate [Hz]")
     p.add_argument("--advance-rule", choices=ADVANCE_RULES, default=DEFAULT_ADVANCE_RULE,
                    help=f"the simulated user's waypoint-advance rule (default {DEFAULT_ADVANCE_RULE}: the "
@@ -28,9 +29,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "proximity: sa-qd's rule before issue 11)")
     p.add_argument("--trace", metavar="OUT.json", help="write the per-tick trace here")
     p.add_argument("--plot", metavar="OUT.png", help="draw the scenario figure here")
-    p.add_argument("--transport", choices=("local", "ros"), default="local",
-                   help="local (default): in this process; ros: through a running worker (sa-qd worker)")
-    p.add_argument("--timeout", type=float, default=120.0, help="ROS transport timeout [s]")
+    add_transport_flag(p, default="local", why="one episode in this process; ros: through a running sa-qd worker")
+    timeout = p.add_argument("--request-timeout", type=seconds(lo_open=True), default=120.0, metavar="S",
+                             help="ros transport: how long the evaluation request may take [s] (default 120)")
+    add_deprecated_spelling(p, "--timeout", timeout)
 
 
 def _write_atomic(path: str, text: str) -> None:
@@ -70,7 +72,7 @@ def run(args: argparse.Namespace) -> int:
             out = evaluate_over_ros(scenario, policy=args.policy,
                                     options={"rate_hz": rate, "sim": args.sim,
                                              "advance_rule": args.advance_rule},
-                                    timeout_s=args.timeout)
+                                    timeout_s=args.request_timeout)
         except (RuntimeError, TimeoutError) as exc:
             print(f"sa-qd evaluate: {exc}", file=sys.stderr)
             return 1

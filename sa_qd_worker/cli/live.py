@@ -26,13 +26,20 @@ from pathlib import Path
 from typing import Any
 
 from sa_qd_assist.policies.registry import POLICY_NAMES
+from sa_qd_worker.cli.shared_flags import (
+    add_bag_flags,
+    add_namespace_flag,
+    add_policy_flag,
+    add_sim_flag,
+    add_wait_timeout,
+)
 
 DEFAULT_NS = "/sa_qd/live"
 CONFIG = Path(__file__).resolve().parents[1] / "config" / "joy_teleop.yaml"
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("scenario", help="scenario JSON file")
+    p.add_argument("scenario", help="scenario JSON file (see README)")
     src = p.add_mutually_exclusive_group()
     src.add_argument("--joy-topic", default=None, help="sensor_msgs/Joy input (default /joy)")
     src.add_argument("--twist-topic", default=None, help="take the human's geometry_msgs/Twist from this topic")
@@ -41,15 +48,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--max-speed", type=float, default=None, metavar="M_S",
                    help="clip the user's translation to this norm [m/s] (default 0.05, the simulated user's)")
     p.add_argument("--joy-config", default=str(CONFIG), help="joy teleop parameter YAML (default: the shipped one)")
-    p.add_argument("--policy", choices=POLICY_NAMES, default="ho", help="assistance policy (default ho)")
+    add_policy_flag(p, POLICY_NAMES, default="ho", help="assistance policy (default ho)")
     p.add_argument("--rate", type=float, default=None, metavar="HZ", help="control rate [Hz] (default 40)")
-    p.add_argument("--sim", choices=("kinematic", "dynamic"), default="kinematic", help="simulation mode")
-    p.add_argument("--namespace", default=DEFAULT_NS, help=f"namespace of the nodes (default {DEFAULT_NS})")
-    p.add_argument("--bag-dir", default=None,
-                   help="bag directory (default $SA_QD_BAG_DIR, else the data directory's bags/: "
-                        "$SA_QD_DATA_DIR, $XDG_DATA_HOME/sa-qd or ~/.local/share/sa-qd)")
-    p.add_argument("--no-bag", action="store_true", help="do not write a bag")
-    p.add_argument("--ready-timeout", type=float, default=10.0, help="wait for the nodes [s]")
+    add_sim_flag(p)
+    add_namespace_flag(p, default=DEFAULT_NS, help=f"namespace of the nodes (default {DEFAULT_NS})")
+    add_bag_flags(p, what="of this episode", old_no_bags="--no-bag")
+    add_wait_timeout(p, default=10.0, what="the assistance node", old="--ready-timeout")
     p.add_argument("--ros-args", dest="ros_args", nargs=argparse.REMAINDER, default=[],
                    help="ROS arguments for every node")
 
@@ -110,7 +114,7 @@ def run(args: argparse.Namespace) -> int:
         executor.add_node(node)
 
     bag = recorder = None
-    if not args.no_bag:
+    if not args.no_bags:
         bag_dir = args.bag_dir or os.environ.get("SA_QD_BAG_DIR") or default_bag_dir()
         bag = EvaluationBag(bag_dir, run_id="live", evaluation_id=int(time.time()), worker_id="live",
                             scenario=scenario, scenario_topic=arm.resolve_topic_name(TOPICS["scenario"]),
@@ -149,7 +153,7 @@ def run(args: argparse.Namespace) -> int:
         rclpy.try_shutdown()
 
     config = EpisodeConfig(rate_hz=rate, lockstep=False, wait_human=False, wait_assist=True,
-                           need_belief=False, ready_timeout_s=args.ready_timeout, sim=args.sim)
+                           need_belief=False, ready_timeout_s=args.wait_timeout, sim=args.sim)
     arm.start_episode(scenario, config, on_done=done, recorder=recorder)
     print(json.dumps({"event": "started", "namespace": ns, "episode": arm.episode_id,
                       "human_input": args.twist_topic or (args.joy_topic or "/joy"),

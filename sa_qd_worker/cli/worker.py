@@ -3,7 +3,7 @@
 The worker process hosts the service and the arm node; the human node and the assistance
 node run in the same executor (``--nodes inprocess``, the default: measured faster, see
 docs/topics.md) or as child processes (``--nodes processes``) that it starts and ends.
-``--assist external`` starts no assistance node: whichever node serves the contract in
+``--policy external`` starts no assistance node: whichever node serves the contract in
 the worker's namespace is driven; with ``--contract standard`` that node needs standard
 messages only (docs/topics.md, "Plugging in your own node"), stepped on sim time
 (``--stepping sim-time``) or at wall-clock pace (``--stepping wall-clock``, not
@@ -26,6 +26,13 @@ from pathlib import Path
 from typing import Any
 
 from sa_qd_worker.cli.flag_types import seconds
+from sa_qd_worker.cli.shared_flags import (
+    add_bag_flags,
+    add_namespace_flag,
+    add_policy_flag,
+    add_sim_flag,
+    add_wait_timeout,
+)
 from sa_qd_worker.ros.bag import default_bag_dir
 from sa_qd_worker.ros.request_options import ASSIST_CHOICES, CONTRACTS, STEPPING
 
@@ -82,16 +89,17 @@ def check_writable_dir(path: Path, flag: str) -> None:
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--id", dest="worker_id", default=None,
-                   help="worker id (letters, digits, _); default <hostname>_<pid>. Service: <prefix>/<id>/evaluate; "
+                   help="worker id (letters, digits, _); default <hostname>_<pid>. Service: <namespace>/<id>/evaluate; "
                         "refused when another worker already serves it")
     p.add_argument("--id-check", type=seconds(), default=DEFAULT_ID_CHECK_S, metavar="S",
                    help=f"look this long for another worker with this id before starting [s] "
                         f"(default {DEFAULT_ID_CHECK_S:g}; 0: only the check before serving)")
-    p.add_argument("--assist", choices=ASSIST_CHOICES, default="ho",
-                   help="assistance node to start with this default policy, or external (start none)")
+    add_policy_flag(p, ASSIST_CHOICES, default="ho", old="--assist",
+                    help="the policy of the assistance node this worker starts (a request's policy overrides it), "
+                         "or external: start none, drive the node serving this worker's namespace (default ho)")
     p.add_argument("--contract", choices=CONTRACTS, default="sa_qd",
                    help="how the arm talks to the assistance node: sa_qd (Scene, Belief per tick) or standard "
-                        "(standard messages only, for an unmodified node; needs --assist external)")
+                        "(standard messages only, for an unmodified node; needs --policy external)")
     p.add_argument("--stepping", choices=STEPPING, default="sim-time",
                    help="standard contract: sim-time (lockstep on /clock, bit-identical; the node runs with "
                         "use_sim_time:=true) or wall-clock (advance every dt of wall time; not bit-identical)")
@@ -102,17 +110,14 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--nodes", choices=NODE_LAYOUTS, default=DEFAULT_NODES,
                    help=f"human/assistance nodes in the worker's executor or as child processes "
                         f"(default {DEFAULT_NODES})")
-    p.add_argument("--bag-dir", default=None,
-                   help="where evaluation bags go (default $SA_QD_BAG_DIR, else the data directory: "
-                        "$SA_QD_DATA_DIR, $XDG_DATA_HOME/sa-qd or ~/.local/share/sa-qd, then bags/)")
-    p.add_argument("--no-bags", action="store_true", help="never write bags")
-    p.add_argument("--sim", choices=("kinematic", "dynamic"), default="kinematic",
-                   help="default simulation mode (a request's options_json.sim overrides it)")
-    p.add_argument("--prefix", default=None, help="namespace prefix (default /sa_qd/workers)")
+    add_bag_flags(p, what="never, for any evaluation")
+    add_sim_flag(p, help="default simulation mode (a request's options_json.sim overrides it)")
+    add_namespace_flag(p, default=None, old="--prefix",
+                       help="namespace of the workers: this one's nodes are in <namespace>/<id> "
+                            "(default /sa_qd/workers, where the master looks)")
     p.add_argument("--executor", choices=EXECUTORS, default=DEFAULT_EXECUTOR,
                    help=f"rclpy executor of the worker process (default {DEFAULT_EXECUTOR}: measured faster)")
-    p.add_argument("--startup-timeout", type=seconds(lo_open=True), default=30.0,
-                   help="seconds to wait for the nodes to connect [s]")
+    add_wait_timeout(p, default=30.0, what="the worker's nodes to connect", old="--startup-timeout")
     p.add_argument("--ros-args", dest="ros_args", nargs=argparse.REMAINDER, default=[],
                    help="ROS arguments for every node (remapping -r, parameters -p)")
 
@@ -143,7 +148,7 @@ class WorkerStack:
         if stepping not in STEPPING:
             raise ValueError(f"stepping: expected one of {', '.join(STEPPING)}, got {stepping!r}")
         if contract == "standard" and assist != "external":
-            raise ValueError(f"--contract standard drives your own node: it needs --assist external, got {assist!r}")
+            raise ValueError(f"--contract standard drives your own node: it needs --policy external, got {assist!r}")
         if contract != "standard" and (stepping != "sim-time" or user_stamped or robot_stamped):
             raise ValueError("--stepping, --user-stamped and --robot-stamped need --contract standard")
         self.contract = contract
@@ -347,21 +352,21 @@ def run(args: argparse.Namespace) -> int:
     try:
         if bag_dir is not None:
             check_writable_dir(bag_dir, "--bag-dir")
-        stack = WorkerStack(worker_id=worker_id, assist=args.assist, nodes=args.nodes, bag_dir=bag_dir,
-                            sim=args.sim, ros_args=args.ros_args, prefix=args.prefix, executor=args.executor,
+        stack = WorkerStack(worker_id=worker_id, assist=args.policy, nodes=args.nodes, bag_dir=bag_dir,
+                            sim=args.sim, ros_args=args.ros_args, prefix=args.namespace, executor=args.executor,
                             contract=args.contract, stepping=args.stepping, user_stamped=args.user_stamped,
                             robot_stamped=args.robot_stamped)
     except ValueError as exc:
         print(f"sa-qd worker: {exc}", file=sys.stderr)
         return 2
     try:
-        service = stack.start(timeout_s=args.startup_timeout, id_check_s=args.id_check)
+        service = stack.start(timeout_s=args.wait_timeout, id_check_s=args.id_check)
     except (RuntimeError, KeyboardInterrupt) as exc:
         print(f"sa-qd worker: {exc}", file=sys.stderr)
         stack.close()
         return 1
     print(json.dumps({"event": "ready", "worker_id": worker_id, "service": service,
-                      "namespace": stack.namespace, "assist": args.assist, "nodes": args.nodes,
+                      "namespace": stack.namespace, "assist": args.policy, "nodes": args.nodes,
                       "contract": args.contract, "stepping": args.stepping if args.contract == "standard" else None,
                       "executor": args.executor,
                       "bag_dir": str(bag_dir) if bag_dir else None}), flush=True)

@@ -167,7 +167,7 @@ def env_token() -> str:
 
 
 def resolve_policy(requested: str, *, worker_assist: str) -> str:
-    """The policy a request runs with on a worker started with ``--assist worker_assist``.
+    """The policy a request runs with on a worker started with ``--policy worker_assist``.
 
     Args:
         requested: the request's policy (``""`` = the worker's default).
@@ -182,9 +182,9 @@ def resolve_policy(requested: str, *, worker_assist: str) -> str:
         raise ValueError(f"policy: expected one of {', '.join(ASSIST_CHOICES)} (or '' for the "
                          f"worker default {worker_assist!r}), got {_short(requested)}")
     if worker_assist == "external" and requested != "external":
-        raise ValueError(f"policy: this worker drives an external assistance node (--assist external); "
+        raise ValueError(f"policy: this worker drives an external assistance node (--policy external); "
                          f"request 'external' or '', got {_short(requested)}")
     if worker_assist != "external" and requested == "external":
-        raise ValueError("policy: 'external' needs a worker started with --assist external; this one runs "
+        raise ValueError("policy: 'external' needs a worker started with --policy external; this one runs "
                          f"its own assistance node (default {worker_assist!r})")
     return requested

@@ -167,9 +167,9 @@ def _start_temporary_worker(policy: str, startup_timeout_s: float):
     group = RosProcessGroup(domain_id=int(os.environ.get("ROS_DOMAIN_ID", "0") or 0),
                             log_dir=os.environ.get("ROS_LOG_DIR") or None, localhost_only=False)
     group.python("-m", "sa_qd_master.cli.main", "worker", "--id", worker_id,
-                 "--assist", policy if policy and policy != "external" else "ho",
+                 "--policy", policy if policy and policy != "external" else "ho",
                  "--bag-dir", os.environ.get("SA_QD_BAG_DIR") or str(default_bag_dir()),
-                 "--startup-timeout", str(startup_timeout_s), stdout=subprocess.DEVNULL, stderr=None)
+                 "--wait-timeout", str(startup_timeout_s), stdout=subprocess.DEVNULL, stderr=None)
     return group, worker_id
 
 

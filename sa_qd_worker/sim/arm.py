@@ -62,6 +62,7 @@ from sa_qd_worker.sim.arm_scenery import (  # TABLE_*: still imported from here 
     add_table,
     placement_of,
 )
+from sa_qd_worker.sim.sim_modes import SIM_MODES
 from sa_qd_worker.sim.start_pose import START_SEED, solve_start_pose
 
 __all__ = ["ASSET_DIR", "DLS_DAMPING", "EE_LINK_NAME", "HULL_MARGIN", "JOINT_NAMES", "MAX_GOALS", "MODES",
@@ -69,7 +70,7 @@ __all__ = ["ASSET_DIR", "DLS_DAMPING", "EE_LINK_NAME", "HULL_MARGIN", "JOINT_NAM
            "VELOCITY_LIMIT_FRACTION", "JacoArm"]
 
 #: Simulation modes.
-MODES: tuple[str, ...] = ("kinematic", "dynamic")
+MODES: tuple[str, ...] = SIM_MODES  # the one definition: sim_modes.py
 #: Commanded joint speeds are scaled so that max |qdot_i| / limit_i <= this.
 VELOCITY_LIMIT_FRACTION: float = 0.95
 #: Feedback gains on the integrated reference [1/s].

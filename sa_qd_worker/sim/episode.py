@@ -29,6 +29,7 @@ from sa_qd_assist.core.scene import Scene
 from sa_qd_assist.policies.registry import make_policy
 from sa_qd_worker.sim.human_model import ADVANCE_RULES, DEFAULT_ADVANCE_RULE
 from sa_qd_worker.sim.rationality import rationality
+from sa_qd_worker.sim.sim_modes import SIM_MODES
 
 #: Default control rate [Hz] (see docs/rate.md for the measurement that chose it).
 DEFAULT_RATE_HZ: float = 40.0
@@ -60,7 +61,6 @@ WRONG_GOAL_DISTANCE: float = 0.05
 OUTCOMES: tuple[str, ...] = ("reached", "collision", "timeout-wrong-goal", "timeout-stall",
                              "timeout-deadlock", "timeout")
 
-SIM_MODES: tuple[str, ...] = ("kinematic", "dynamic")
 #: Collision = the end effector's grasp point inside the obstacle sphere (the paper's
 #: "the robot's end-effector has collided"; its potential field acts on that point too).
 #: The whole-arm check would count the open JACO fingers, which reach 0.10 m sideways

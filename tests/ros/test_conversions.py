@@ -165,7 +165,7 @@ def test_resolve_policy():
     assert resolve_policy("", worker_assist="external") == "external"
     with pytest.raises(ValueError, match="external assistance node"):
         resolve_policy("ho", worker_assist="external")
-    with pytest.raises(ValueError, match="needs a worker started with --assist external"):
+    with pytest.raises(ValueError, match="needs a worker started with --policy external"):
         resolve_policy("external", worker_assist="ho")
     with pytest.raises(ValueError, match="expected one of"):
         resolve_policy("hoo", worker_assist="ho")

@@ -172,7 +172,7 @@ def test_wall_clock_stepping_runs_and_says_so(ros_group, tmp_path, start_worker)
 def test_standard_contract_needs_external(tmp_path):
     out = subprocess.run([sys.executable, "-m", "sa_qd_master.cli.main", "worker", "--contract", "standard",
                           "--no-bags"], capture_output=True, text=True, timeout=120, cwd=str(ROOT))
-    assert out.returncode == 2 and "--assist external" in out.stderr, out.stderr
+    assert out.returncode == 2 and "--policy external" in out.stderr, out.stderr
 
 
 def test_tf2_msgs_type_hash_matches_jazzy():
