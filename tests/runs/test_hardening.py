@@ -96,7 +96,7 @@ def test_second_writer_refused_with_the_holders_pid(tmp_path, capsys):
         before = (run / "evaluations.jsonl").read_bytes()
         with pytest.raises(RunDirLockedError, match=f"in use by pid {holder.pid} on "):
             finish(run)
-        rc = main(["master", "--resume", str(run), "--transport", "local", "--procs", "0", "--quiet"])
+        rc = main(["master", "--resume", str(run), "--transport", "local", "--procs", "0", "--no-progress"])
         assert rc == 2 and f"in use by pid {holder.pid}" in capsys.readouterr().err
         assert (run / "evaluations.jsonl").read_bytes() == before
     finally:
@@ -161,7 +161,7 @@ def test_disk_full_is_a_message_and_resumable(tmp_path, monkeypatch, capsys, tar
 def test_disk_full_on_the_cli_is_one_line_exit_2(tmp_path, monkeypatch, capsys):
     _full_disk_after(monkeypatch, "evaluations.jsonl", 5)
     rc = main(["master", "--algorithm", "random", "--evaluations", "20", "--out", str(tmp_path / "run"),
-               "--transport", "local", "--procs", "0", "--quiet", "--no-plots"])
+               "--transport", "local", "--procs", "0", "--no-progress", "--no-plots"])
     err = capsys.readouterr().err
     assert rc == 2 and "No space left on device" in err and "Traceback" not in err
     assert len(err.strip().splitlines()) == 1
