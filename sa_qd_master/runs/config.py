@@ -1,7 +1,8 @@
 """Run configuration: a validated dataclass, TOML load/save, CLI overrides.
 
 (Over 500 lines on purpose: every setting of a run, its default, unit and validation in
-one file, so a reader checks a configuration against one place.)
+one file, so a reader checks a configuration against one place. The schema helpers are in
+:mod:`.config_schema`, the argparse bridge in :mod:`.config_args`.)
 
 Layout (TOML): top-level run keys, then one table per concern::
 
@@ -33,7 +34,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import json
 import math
 import tomllib
 from collections.abc import Mapping
@@ -42,6 +42,13 @@ from pathlib import Path
 from typing import Any
 
 from sa_qd_assist.policies.registry import POLICY_NAMES
+from sa_qd_master.runs.config_args import cli_overrides, cli_values
+from sa_qd_master.runs.config_schema import ConfigError
+from sa_qd_master.runs.config_schema import Section as _Section
+from sa_qd_master.runs.config_schema import coerce as _coerce
+from sa_qd_master.runs.config_schema import require as _require
+from sa_qd_master.runs.config_schema import toml_value as _toml_value
+from sa_qd_master.runs.config_schema import typed_field as _f
 from sa_qd_master.search import registry, spaces
 from sa_qd_master.search.base import SearchBase
 from sa_qd_master.search.pyribs_emitters import X0_RULES
@@ -80,71 +87,6 @@ RESTARTS = ("bipop", "ipop", "reference")
 #: Bounds of [dispatch]: a worker's service queue holds 1000 requests; a day per request at most.
 MAX_IN_FLIGHT_PER_WORKER = 100
 MAX_REQUEST_TIMEOUT_S = 86400.0
-
-
-class ConfigError(ValueError):
-    """Invalid configuration; the message names the key and the bad value."""
-
-
-# --- typed field helpers --------------------------------------------------------------
-
-def _f(default: Any, kind: str, doc: str = "") -> Any:
-    """Dataclass field with a parse ``kind``: int, float, str, bool (suffix ? = optional)."""
-    return field(default=default, metadata={"kind": kind, "doc": doc})
-
-
-def _coerce(key: str, value: Any, kind: str) -> Any:
-    optional = kind.endswith("?")
-    base = kind.rstrip("?")
-    if value is None:
-        if optional:
-            return None
-        raise ConfigError(f"{key}: expected {base}, got None")
-    if base == "int":
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise ConfigError(f"{key}: expected int, got {value!r}")
-        return int(value)
-    if base == "float":
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise ConfigError(f"{key}: expected float, got {value!r}")
-        return float(value)
-    if base == "str":
-        if not isinstance(value, str):
-            raise ConfigError(f"{key}: expected str, got {value!r}")
-        return value
-    if base == "bool":
-        if not isinstance(value, bool):
-            raise ConfigError(f"{key}: expected bool, got {value!r}")
-        return value
-    raise AssertionError(kind)  # pragma: no cover
-
-
-def _require(ok: bool, key: str, expected: str, value: Any) -> None:
-    if not ok:
-        raise ConfigError(f"{key}: expected {expected}, got {value!r}")
-
-
-class _Section:
-    """Mixin: build a settings dataclass from a TOML table with strict keys."""
-
-    _section: str = ""
-
-    @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> Any:
-        if not isinstance(data, Mapping):
-            raise ConfigError(f"{cls._section}: expected a table, got {data!r}")
-        fields = {f.name: f for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
-        kwargs = {}
-        for key, value in data.items():
-            if key not in fields:
-                raise ConfigError(
-                    f"{cls._section}.{key}: unknown key (known: {', '.join(fields)})"
-                )
-            kwargs[key] = _coerce(f"{cls._section}.{key}", value, fields[key].metadata["kind"])
-        return cls(**kwargs)
-
-    def to_dict(self) -> dict[str, Any]:
-        return dataclasses.asdict(self)  # type: ignore[call-overload]
 
 
 @dataclass(frozen=True)
@@ -528,24 +470,6 @@ class RunConfig:
         return RunConfig.from_dict(d)
 
 
-def _toml_value(value: Any) -> str:
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, int):
-        return str(value)
-    if isinstance(value, float):
-        if math.isnan(value):
-            return "nan"
-        if math.isinf(value):
-            return "inf" if value > 0 else "-inf"
-        return repr(value)
-    if isinstance(value, str):
-        return json.dumps(value)  # JSON string escapes are valid TOML basic strings
-    if isinstance(value, (list, tuple)):
-        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
-    raise TypeError(f"cannot write {value!r} as TOML")
-
-
 def load_config(path: str | Path) -> RunConfig:
     """Read a TOML run configuration.
 
@@ -561,11 +485,6 @@ def load_config(path: str | Path) -> RunConfig:
     return RunConfig.from_dict(data)
 
 
-def _parse_set_value(text: str) -> Any:
-    try:
-        return tomllib.loads(f"v = {text}")["v"]
-    except tomllib.TOMLDecodeError:
-        return text  # bare string
 
 
 def from_args(
@@ -573,7 +492,7 @@ def from_args(
     *,
     base: RunConfig | None = None,
 ) -> RunConfig:
-    """Config from CLI arguments.
+    """Config from CLI arguments (the bridge: :mod:`sa_qd_master.runs.config_args`).
 
     Reads ``config`` (a TOML path) if present, then applies every recognised top-level
     key whose value is not None (``algorithm``, ``space``, ``goals``, ``evaluations``,
@@ -585,21 +504,11 @@ def from_args(
     Raises:
         ConfigError: Invalid value, unknown ``--set`` key, malformed ``--set`` item.
     """
-    values = dict(vars(args)) if isinstance(args, argparse.Namespace) else dict(args or {})
+    values = cli_values(args)
     config = base if base is not None else RunConfig()
     path = values.pop("config", None)
     if path is not None:
         config = load_config(path)
     top = {f.name for f in dataclasses.fields(RunConfig)} - set(_SECTIONS) - {"measures"}
-    overrides: dict[str, Any] = {}
-    for key, value in values.items():
-        if value is None:
-            continue
-        if key in top or ("." in key and key.split(".")[0] in (*_SECTIONS, "measures")):
-            overrides[key] = value
-    for item in values.get("set") or ():
-        if "=" not in item:
-            raise ConfigError(f"--set {item!r}: expected key=value")
-        key, text = item.split("=", 1)
-        overrides[key.strip()] = _parse_set_value(text.strip())
+    overrides = cli_overrides(values, keys=top, tables=(*_SECTIONS, "measures"))
     return config.with_overrides(overrides) if overrides else config
