@@ -100,13 +100,17 @@ class RoundInputs:
 
 @dataclass(frozen=True)
 class RoundTimes:
-    """Wall-clock cost of one round's proposal [s]."""
+    """Wall-clock cost of one round's proposal [s]: fitting the model on ``rows`` real
+    evaluations, the model search (``predict_s`` of it in the model's predictions, of
+    ``queries`` scenarios), and the selection."""
 
     round: int
     rows: int
     train_s: float
     search_s: float
     select_s: float
+    predict_s: float = 0.0
+    queries: int = 0
 
 
 def expected_gain(mean: np.ndarray, std: np.ndarray, current: np.ndarray) -> np.ndarray:
@@ -141,8 +145,13 @@ def propose_round(space: BehaviourSpace, inputs: RoundInputs, settings: Surrogat
     model.fit(model_features(space, inputs.params), targets)
     t1 = time.perf_counter()
 
+    spent = {"predict_s": 0.0, "queries": 0}
+
     def evaluate(sols: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        t = time.perf_counter()
         mean, std = model.predict(model_features(space, sols))
+        spent["predict_s"] += time.perf_counter() - t
+        spent["queries"] += len(sols)
         meas = np.empty((len(sols), len(space.measures)))
         for axis, fn in exact.items():
             meas[:, axis] = fn(sols)
@@ -192,7 +201,8 @@ def propose_round(space: BehaviourSpace, inputs: RoundInputs, settings: Surrogat
         chosen = np.vstack([chosen, extra])
     t3 = time.perf_counter()
     return chosen, RoundTimes(round=inputs.seed[1], rows=len(inputs.params), train_s=t1 - t0,
-                              search_s=t2 - t1, select_s=t3 - t2)
+                              search_s=t2 - t1, select_s=t3 - t2, predict_s=spent["predict_s"],
+                              queries=int(spent["queries"]))
 
 
 class _Background:
