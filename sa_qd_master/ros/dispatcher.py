@@ -191,8 +191,7 @@ class RosDispatcher:
         w = self.workers[wid]
         from sa_qd_worker.ros.ros_client import make_request
 
-        opts = {k: v for k, v in f.options.worker_options().items() if v is not None and k != "policy"}
-        req = make_request(f.scenario, policy=f.options.policy, options=opts,
+        req = make_request(f.scenario, policy=f.options.policy, options=f.options.request_options(),
                            run_id=f.options.run_id, evaluation_id=f.eval_id)
         f.worker, f.sent_at, f.attempts = wid, time.monotonic(), f.attempts + 1
         f.future = w.client.call_async(req)

@@ -22,7 +22,8 @@ Layout (TOML): top-level run keys, then one table per concern::
     [surrogate]   n_init, round_size, inner_iterations, n_emitters, batch_size, sigma0 [m],
                   learning_rate, n_trees, kappa, pipeline, background
     [obstacle]    goal_y [m], obstacle_y [m], radius [m]
-    [dispatch]    in_flight_per_worker, request_timeout_s [s], max_retries
+    [dispatch]    in_flight_per_worker, request_timeout_s [s], max_retries, tick_timeout_s [s],
+                  ready_timeout_s [s]    (the last two sent to the workers; omitted = theirs)
     [measures.<name>]  range = [low, high], bins = n     (overrides of the space's axes)
 
 Defaults are the paper's settings. Any problem raises :class:`ConfigError` whose message
@@ -276,6 +277,10 @@ class DispatchSettings(_Section):
     in_flight_per_worker: int = _f(2, "int", "requests queued per worker")
     request_timeout_s: float = _f(60.0, "float", "seconds before a request counts as lost")
     max_retries: int = _f(3, "int", "re-dispatches of a failed evaluation before aborting")
+    tick_timeout_s: float | None = _f(None, "float?", "worker: wall time allowed for one tick's inputs "
+                                                      "[s] (omitted: the worker's 5 s)")
+    ready_timeout_s: float | None = _f(None, "float?", "worker: wall time allowed for connecting and the "
+                                                       "ready signals [s] (omitted: the worker's 10 s)")
 
     def __post_init__(self) -> None:
         _require(1 <= self.in_flight_per_worker <= MAX_IN_FLIGHT_PER_WORKER, "dispatch.in_flight_per_worker",
@@ -284,6 +289,11 @@ class DispatchSettings(_Section):
                  "dispatch.request_timeout_s", f"float in (0, {MAX_REQUEST_TIMEOUT_S:g}] [s]",
                  self.request_timeout_s)
         _require(self.max_retries >= 0, "dispatch.max_retries", "int >= 0", self.max_retries)
+        for key in ("tick_timeout_s", "ready_timeout_s"):
+            v = getattr(self, key)
+            # Below request_timeout_s: else the master counts a request lost while the worker still waits.
+            _require(v is None or (math.isfinite(v) and 0 < v < self.request_timeout_s), f"dispatch.{key}",
+                     f"float in (0, dispatch.request_timeout_s = {self.request_timeout_s:g}) [s] or omitted", v)
 
 
 @dataclass(frozen=True)

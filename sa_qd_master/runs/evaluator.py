@@ -33,6 +33,10 @@ class EvalOptions:
             default, or 'proximity'; ``sa_qd_worker.sim.human_model``).
         seed: Per-evaluation seed (:func:`eval_seed` of the run seed and the eval id), for
             any stochastic part of an evaluation, so it can be replayed.
+        tick_timeout_s: ROS workers: wall time allowed for one tick's inputs [s]; None =
+            the worker's default (``[dispatch] tick_timeout_s``). Never changes a result.
+        ready_timeout_s: ROS workers: wall time allowed for connecting and the ready
+            signals [s]; None = the worker's default (``[dispatch] ready_timeout_s``).
     """
 
     run_id: str
@@ -41,6 +45,8 @@ class EvalOptions:
     rate_hz: float | None = None
     seed: int = 0
     advance_rule: str = DEFAULT_ADVANCE_RULE
+    tick_timeout_s: float | None = None
+    ready_timeout_s: float | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """All fields as a plain dict."""
@@ -51,6 +57,14 @@ class EvalOptions:
         ``sa_qd_worker.sim.episode.evaluate_scenario`` accepts."""
         return {"policy": self.policy, "sim": self.sim, "rate_hz": self.rate_hz,
                 "advance_rule": self.advance_rule}
+
+    def request_options(self) -> dict[str, Any]:
+        """The ``options_json`` keys of a ROS request (docs/topics.md, "The service"):
+        :meth:`worker_options` without ``policy`` (the request's own field) plus the
+        worker time-outs, each only when set."""
+        opts = {**self.worker_options(), "tick_timeout_s": self.tick_timeout_s,
+                "ready_timeout_s": self.ready_timeout_s}
+        return {k: v for k, v in opts.items() if v is not None and k != "policy"}
 
 
 @dataclass(frozen=True)

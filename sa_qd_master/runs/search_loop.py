@@ -262,7 +262,8 @@ class _Loop:
     def options(self, eval_id: int) -> EvalOptions:
         c = self.config
         return EvalOptions(run_id=self.run_id, policy=c.policy, sim=c.sim, rate_hz=c.rate_hz,
-                           seed=eval_seed(c.seed, eval_id), advance_rule=c.advance_rule)
+                           seed=eval_seed(c.seed, eval_id), advance_rule=c.advance_rule,
+                           tick_timeout_s=c.dispatch.tick_timeout_s, ready_timeout_s=c.dispatch.ready_timeout_s)
 
     def submit(self, eval_id: int) -> None:
         flight = self.inflight[eval_id]

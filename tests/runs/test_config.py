@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import argparse
+import json
+import tomllib
 
 import pytest
 
@@ -52,6 +54,8 @@ def test_toml_round_trip(tmp_path):
     ('[emitters]\nlearning_rate = 2.0', "emitters.learning_rate"),
     ('[obstacle]\nradius = 0.5', "obstacle.radius"),
     ('[dispatch]\nmax_retries = -1', "dispatch.max_retries"),
+    ('[dispatch]\ntick_timeout_s = 0', "dispatch.tick_timeout_s"),
+    ('[dispatch]\nrequest_timeout_s = 5\nready_timeout_s = 10', "dispatch.ready_timeout_s"),
     ('[measures.goal_distance]\nrange = [0.3, 0.1]', "measures.goal_distance.range"),
     ('[measures.goal_distance]\nbins = 0', "measures.goal_distance.bins"),
     ('[measures.goal_distance]\nwidth = 3', "measures.goal_distance.width"),
@@ -117,3 +121,23 @@ def test_differences_ignore_sections_the_run_never_reads():
     assert len(diffs) == 1 and diffs[0].startswith("obstacle (") and diffs[0].endswith(" planned)")
     # a change of space is named, and then every section counts again
     assert "space" in [d.split(" ")[0] for d in stored.differences(RunConfig(space="obstacle"))]
+
+
+def test_worker_timeouts_are_dispatch_settings_carried_in_the_request():
+    """``dispatch.tick_timeout_s`` / ``ready_timeout_s`` reach the request's options_json
+    (only when set), survive the TOML round trip, and are free on resume."""
+    from sa_qd_master.runs.evaluator import EvalOptions
+    from sa_qd_worker.ros.request_options import parse_options
+
+    c = RunConfig()
+    assert (c.dispatch.tick_timeout_s, c.dispatch.ready_timeout_s) == (None, None)
+    assert "tick_timeout_s" not in EvalOptions(run_id="r").request_options()
+    d = c.with_overrides({"dispatch.tick_timeout_s": 2, "dispatch.ready_timeout_s": 30.5})
+    assert (d.dispatch.tick_timeout_s, d.dispatch.ready_timeout_s) == (2.0, 30.5)
+    assert RunConfig.from_dict(tomllib.loads(d.to_toml())) == d
+    assert d.differences(c) == [] and c.differences(d) == []
+    opts = EvalOptions(run_id="r", tick_timeout_s=d.dispatch.tick_timeout_s,
+                       ready_timeout_s=d.dispatch.ready_timeout_s).request_options()
+    assert "policy" not in opts and (opts["tick_timeout_s"], opts["ready_timeout_s"]) == (2.0, 30.5)
+    parsed = parse_options(json.dumps(opts))  # what the worker makes of them
+    assert (parsed.tick_timeout_s, parsed.ready_timeout_s) == (2.0, 30.5)
