@@ -85,6 +85,12 @@ _SUBSCRIBED = (
 #: graph (matched publisher counts): rclpy 7.1 gives no publisher GID per message, and its
 #: EventsExecutor fails on callbacks that take the message info (SystemError).
 _COMMANDERS = ("robot_cmd", "user_cmd", "user_sim")
+#: The node name rmw gives an endpoint whose node's name has not reached the graph yet
+#: (a publisher is matched a little before ``ros_discovery_info`` names its node).
+_UNNAMED = "_NODE_NAME_UNKNOWN_"
+#: A second commander seen before its node's name: the episode is held (no tick) this long
+#: [s] at most, so the error can name it.
+NAME_WAIT_S = 1.0
 #: Standard contract: the graph must look the same for this long [s] (wall) before an
 #: episode starts on a changed graph, so a node that just joined has all its subscriptions
 #: matched (volatile topics lose what is published before a match).
@@ -206,6 +212,8 @@ class ArmNode(Node):
         self._last_belief: np.ndarray | None = None
         self.stepping = SteppingRecord()
         self._stepping_error = ""
+        self._held_since = 0.0
+        self._held_extra: list[str] = []
         # Episode ids start from the wall clock so a restarted arm never reuses one.
         self._episode_id = time.time_ns() // 1000
         self._ep: Episode | None = None
@@ -214,7 +222,7 @@ class ArmNode(Node):
         self._rec: Any = None
         self._viz: Any = None
         self._on_done: Callable[[dict | None, str], None] | None = None
-        self._state = "idle"  # idle | connecting | handshake | running
+        self._state = "idle"  # idle | connecting | handshake | running | held (see _check_commanders)
         self._scenario: Scenario | None = None
         self._acked = self._ready = False
         self._t_state = 0.0
@@ -322,9 +330,20 @@ class ArmNode(Node):
         """``<namespace>/<name> (<type>)`` of every publisher of ``topic`` on the graph."""
         out = []
         for info in self.get_publishers_info_by_topic(topic):
+            if info.node_name == _UNNAMED:
+                out.append(f"a node the graph does not name ({info.topic_type})")
+                continue
             ns = info.node_namespace.rstrip("/")
             out.append(f"{ns}/{info.node_name} ({info.topic_type})")
         return out
+
+    def _commanders_unnamed(self) -> bool:
+        """A command topic with more than one publisher has one whose node is not named yet."""
+        topics = {self._topic[key][0] for key in _COMMANDERS if key in self._subs}
+        if self.standard:
+            topics.add(self._topic["user_cmd"][0])
+        return any(info.node_name == _UNNAMED for topic in topics
+                   for info in self.get_publishers_info_by_topic(topic))
 
     def _type_hint(self, key: str) -> str:
         """``": found only ..."`` when the graph has publishers of the topic of another type."""
@@ -550,6 +569,8 @@ class ArmNode(Node):
                 waiting.append(f"a Belief on {self._topic['belief'][0]} (assistance node)")
             self._finish(None, f"episode {self._episode_id}: no ready signal within "
                                f"{cfg.ready_timeout_s:g} s: waiting for {' and '.join(waiting)}")
+        elif self._state == "held":
+            self._check_held(now)
         elif self._state == "running" and self._check_commanders():
             return
         elif self._state == "running" and cfg.lockstep and now - self._t_progress > cfg.tick_timeout_s:
@@ -587,13 +608,28 @@ class ArmNode(Node):
 
     def _check_commanders(self) -> bool:
         """While running: the graph still has one publisher per command topic; else end the
-        episode naming the others (True when it ended)."""
+        episode naming the others (True when it ended, or is held until the graph names them)."""
         self.stepping.saw_publishers(self._subs["robot_cmd"].get_publisher_count())
         extra = self._extra_publishers()
-        if extra:
-            self._fail_stepping(f"tick {self._ep.tick}: more than one commander: expected {'; '.join(extra)}")
+        if not extra:
+            return False
+        self._held_extra = extra
+        if self._commanders_unnamed():  # hold the episode (no tick) until the graph names it
+            self._state, self._held_since = "held", time.monotonic()
             return True
-        return False
+        self._fail_commanders()
+        return True
+
+    def _check_held(self, now: float) -> None:
+        """Held for a commander not named yet: fail once it is named (or after NAME_WAIT_S)."""
+        extra = self._extra_publishers()
+        if extra:
+            self._held_extra = extra
+        if not self._commanders_unnamed() or now - self._held_since > NAME_WAIT_S:
+            self._fail_commanders()
+
+    def _fail_commanders(self) -> None:
+        self._fail_stepping(f"tick {self._ep.tick}: more than one commander: expected {'; '.join(self._held_extra)}")
 
     def _fail_stepping(self, error: str) -> None:
         self._stepping_error = error

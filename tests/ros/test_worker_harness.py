@@ -169,3 +169,36 @@ def test_compare_runs_pairs_runs_as_given(tmp_path):
     out = subprocess.run([sys.executable, str(ROOT / "scripts" / "compare_runs.py"), str(a), str(b)],
                          capture_output=True, text=True, timeout=60)
     assert out.returncode == 1 and "1 differ" in out.stdout, out.stdout
+
+
+def test_two_user_inputs_fail_live_naming_both(ros_group, tmp_path):
+    """``sa-qd live`` with its user input node and a second one in its namespace (two
+    publishers of human/cmd_vel): the episode fails with an error naming both nodes."""
+    scenario = tmp_path / "scenario.json"
+    scenario.write_text(json.dumps(SCENARIOS["two_goals"]))
+    ros_group.python("-m", "sa_qd_worker.ros.user_input_node", "--ros-args", "-r", "__ns:=/sa_qd/live",
+                     "-r", "__node:=second_input", "-r", "human/cmd_vel_in:=/teleop/cmd_vel", name="second_input",
+                     cwd=str(ROOT))
+    log = tmp_path / "live.log"
+    live = ros_group.python("-m", "sa_qd_master.cli.main", "live", str(scenario), "--twist-topic", "/teleop/cmd_vel",
+                            "--ready-timeout", "5", "--bag-dir", str(tmp_path / "bags"), name="live",
+                            stdout=log.open("wb"), cwd=str(ROOT))
+    assert live.wait(timeout=60) == 1, log.read_text()
+    result = json.loads(log.read_text().strip().splitlines()[-1])
+    error = result["error"]
+    assert not result["ok"] and "one publisher of /sa_qd/live/human/cmd_vel (found 2" in error, error
+    assert "/sa_qd/live/user_input (geometry_msgs/msg/Twist)" in error, error
+    assert "/sa_qd/live/second_input (geometry_msgs/msg/Twist)" in error, error
+
+
+def test_user_input_beside_the_simulated_user_fails_naming_both(ros_group, start_worker):
+    """A worker's simulated user and a user input node both on human/cmd_vel (sa-qd
+    contract): the evaluation fails naming both."""
+    start_worker()
+    ros_group.python("-m", "sa_qd_worker.ros.user_input_node", "--ros-args", "-r", f"__ns:={NS}", name="user_input",
+                     cwd=str(ROOT))
+    res = call(SCENARIOS["two_goals"], {"ready_timeout_s": 5})
+    assert not res.ok
+    assert f"one publisher of {NS}/human/cmd_vel (found 2" in res.error, res.error
+    assert f"{NS}/human (geometry_msgs/msg/Twist)" in res.error and f"{NS}/user_input (" in res.error, res.error
+
