@@ -91,9 +91,10 @@ _UNNAMED = "_NODE_NAME_UNKNOWN_"
 #: A second commander seen before its node's name: the episode is held (no tick) this long
 #: [s] at most, so the error can name it.
 NAME_WAIT_S = 1.0
-#: Standard contract: the graph must look the same for this long [s] (wall) before an
-#: episode starts on a changed graph, so a node that just joined has all its subscriptions
-#: matched (volatile topics lose what is published before a match).
+#: Standard contract: the graph (endpoint GIDs and matched counts) must look the same for
+#: this long [s] (wall) before an episode starts on a changed graph, so a node that just
+#: joined has all its subscriptions matched (volatile topics lose what is published before a
+#: match; rclpy's clock subscription is best effort: it never gets a lost clock again).
 SETTLE_S = 0.5
 
 
@@ -389,11 +390,24 @@ class ArmNode(Node):
                                f"-r /clock:={clock}; a node that ignores sim time needs --stepping wall-clock)")
         return missing + self._extra_publishers()
 
+    def _graph_signature(self) -> tuple:
+        """The other side of every topic the arm touches: per topic the endpoint GIDs on the
+        graph (subscribers of what it publishes, publishers of what it subscribes) and the
+        matched count. A restarted node has new GIDs even where the counts are the old ones."""
+        sig: list = []
+        for pub in (*self._pub.values(), *self._live_tf.values()):
+            infos = self.get_subscriptions_info_by_topic(pub.topic_name)
+            sig += [tuple(sorted(tuple(i.endpoint_gid) for i in infos)), pub.get_subscription_count()]
+        for sub in self._subs.values():
+            infos = self.get_publishers_info_by_topic(sub.topic_name)
+            sig += [tuple(sorted(tuple(i.endpoint_gid) for i in infos)), sub.get_publisher_count()]
+        return tuple(sig)
+
     def _graph_settled(self) -> bool:
-        """Standard contract: the matched endpoints of every topic have not changed for
-        :data:`SETTLE_S` (or are those of the last episode's start)."""
-        sig = (tuple(p.get_subscription_count() for p in self._pub.values())
-               + tuple(s.get_publisher_count() for s in self._subs.values()))
+        """Standard contract: the endpoints of every topic (GIDs and matched counts,
+        :meth:`_graph_signature`) have not changed for :data:`SETTLE_S` (or are those of the
+        last episode's start)."""
+        sig = self._graph_signature()
         now = time.monotonic()
         if sig != self._graph_sig:
             self._graph_sig, self._graph_sig_t = sig, now

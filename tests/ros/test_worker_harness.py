@@ -202,3 +202,21 @@ def test_user_input_beside_the_simulated_user_fails_naming_both(ros_group, start
     assert f"one publisher of {NS}/human/cmd_vel (found 2" in res.error, res.error
     assert f"{NS}/human (geometry_msgs/msg/Twist)" in res.error and f"{NS}/user_input (" in res.error, res.error
 
+
+def test_node_restarted_right_before_a_request_keeps_tick_0(ros_group, start_worker, start_node):
+    """A node ended and restarted just before each request (the old one leaves the graph,
+    the new one has as many endpoints): the arm sees new endpoint GIDs and lets the graph
+    settle, so the first attempt gets every tick, tick 0 included."""
+    start_worker("--assist", "external", "--contract", "standard")
+    node = probe(start_node)
+    first = call(SCENARIOS["obstacle"])
+    assert first.ok, first.error
+    for _ in range(3):
+        ros_group.end(node)
+        node = probe(start_node)
+        res = call(SCENARIOS["obstacle"])
+        assert res.ok, res.error
+        rec = res.stepping
+        assert (rec.commands, rec.extra_commands, rec.ticks_without_command, rec.last_command_tick) == \
+            (first.ticks, 0, 0, first.ticks - 1), (rec, first.stepping)
+        assert res.ticks == first.ticks and res.assessment == first.assessment
