@@ -17,8 +17,8 @@ def test_bench_surrogate_prints_a_row_per_size(tmp_path):
                     "--algorithm", "random", "--space", "distance-variation", "--evaluations", "120", "--seed", "1",
                     "--rate", "10", "--out", str(run), "--no-progress", "--no-plots", *small],
                    check=True, timeout=600)
-    out = subprocess.run([sys.executable, str(ROOT / "scripts" / "bench_surrogate.py"), str(run), "--rows", "50", "120"],
-                         check=True, capture_output=True, text=True, timeout=600).stdout
+    bench = [sys.executable, str(ROOT / "scripts" / "bench_surrogate.py"), str(run), "--rows", "50", "120"]
+    out = subprocess.run(bench, check=True, capture_output=True, text=True, timeout=600).stdout
     rows = [line.split() for line in out.splitlines() if line[:1].isdigit()]
     assert [r[0] for r in rows] == ["50", "120"]
     for r in rows:
