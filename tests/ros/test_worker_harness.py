@@ -152,7 +152,15 @@ def test_late_node_and_restart(ros_group, start_worker, start_node, tmp_path):
     node.kill()
     node.wait(10)
     probe(start_node)
-    res = call(SCENARIOS["obstacle"])
+    # The killed node's publisher stays on the graph until its DDS lease ends (~20 s): until
+    # then the arm sees two commanders and says so; the master's retry is what serves it.
+    deadline = time.monotonic() + 60
+    while True:
+        res = call(SCENARIOS["obstacle"])
+        if res.ok or time.monotonic() > deadline:
+            break
+        assert "more than one commander" in res.error, res.error
+        time.sleep(2.0)
     assert res.ok, res.error
     assert res.ticks == out["res"].ticks
 
