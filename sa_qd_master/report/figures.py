@@ -141,7 +141,7 @@ def plot_against_lab(groups: Mapping[tuple[str, str], Sequence[Run]],
         ax.set_ylabel(ylabel)
         ax.grid(True, alpha=0.3)
         if i == 0:
-            ax.legend(fontsize=6.5)
+            ax.legend(fontsize=6.5, loc="lower right")
     fig.suptitle(title, fontsize=10)
     fig.savefig(path, dpi=100)
     return path

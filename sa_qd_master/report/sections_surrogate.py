@@ -47,6 +47,13 @@ def _at(run, n: int) -> tuple[float, float] | None:
     return 100.0 * float(row["coverage"]), float(row["qd_score"])
 
 
+def _first_reaching(run, coverage: float) -> int | None:
+    """The first evaluation count at which ``run``'s coverage reached ``coverage`` (or None)."""
+    prog = run.progress()
+    hit = prog[prog["coverage"] >= coverage - 1e-12]
+    return int(hit["evaluations"].iloc[0]) if len(hit) else None
+
+
 def _wall(run) -> float:
     prog = run.progress()
     return float(prog["elapsed_s"].iloc[-1]) if "elapsed_s" in prog and len(prog) else math.nan
@@ -72,6 +79,15 @@ def section_surrogate(ctx: ReportContext) -> None:
         share = _reachable(_space_key(first))
         d(f"**{SPACE_TITLES.get(label, label)}** (`{label}`); reachable cells: "
           + (f"{100 * share:.1f}%" if share is not None else "not computable without episodes") + ".", "")
+        finals = {k: float(np.mean([ctx.metrics[str(r.path)]["coverage"] for r in ctx.cells[(label, *k)]]))
+                  for k in keys}
+        baselines = {k: v for k, v in finals.items() if k[0] != "surrogate"}
+        best_key = max(baselines, key=baselines.get) if baselines else None
+        target = baselines[best_key] if best_key else None
+        if best_key:
+            d(f"Best final coverage of the other algorithms here: {row_title(*best_key)}, {100 * target:.1f}%; "
+              "the column \"to reach it\" gives the real evaluations each algorithm needed to first reach "
+              "that coverage (mean over the trials that did).", "")
         rows = []
         for alg, policy in keys:
             rs = ctx.cells[(label, alg, policy)]
@@ -85,8 +101,11 @@ def section_surrogate(ctx: ReportContext) -> None:
                     entry["at"][str(n)] = {"coverage": cov, "qd_score": qd, "trials": len(vals)}
                 else:
                     row.append("-")
-            final = float(np.mean([ctx.metrics[str(r.path)]["coverage"] for r in rs]))
+            final = finals[(alg, policy)]
             row.append(f"{100 * final / share:.1f}%" if share else "-")
+            reach = [n for n in (_first_reaching(r, target) for r in rs) if n is not None] if target else []
+            row.append(f"{np.mean(reach):,.0f} ({len(reach)} of {len(rs)})" if reach else "never")
+            entry["evaluations_to_best_baseline"] = reach
             walls = [w for w in (_wall(r) for r in rs) if math.isfinite(w)]
             row.append(f"{np.mean(walls) / 60:.1f} min" if walls else "-")
             entry.update(reachable_share=share, wall_time_s=walls)
@@ -95,9 +114,9 @@ def section_surrogate(ctx: ReportContext) -> None:
         if label == FOLLOWUP_SPACE:
             for name, (n_runs, points) in FOLLOWUP_CHECKPOINTS.items():
                 rows.append([f"**lab**: {name}", str(n_runs)]
-                            + [f"{points[n][0]:.1f}% / {points[n][1]:,.0f}" for n in CHECKPOINTS] + ["-", "-"])
+                            + [f"{points[n][0]:.1f}% / {points[n][1]:,.0f}" for n in CHECKPOINTS] + ["-", "-", "-"])
         d.table(["algorithm", "trials"] + [f"at {n:,}" for n in CHECKPOINTS]
-                + ["final coverage of reachable cells", "wall time per trial"], rows)
+                + ["final coverage of reachable cells", "to reach it", "wall time per trial"], rows)
         path, rel = ctx.fig(f"lab_{label}.png")
         plot_against_lab({k: ctx.cells[(label, *k)] for k in keys},
                          FOLLOWUP_CHECKPOINTS if label == FOLLOWUP_SPACE else {}, path,
