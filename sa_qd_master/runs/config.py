@@ -181,8 +181,8 @@ class SurrogateSearchSettings(_Section):
 
     def __post_init__(self) -> None:
         for key, ok, expected in (
-            ("n_init", self.n_init >= 2, "int >= 2"),
-            ("round_size", self.round_size >= 1, "int >= 1"),
+            ("n_init", 2 <= self.n_init <= 1_000_000, "int in [2, 1000000]"),
+            ("round_size", 1 <= self.round_size <= 1_000_000, "int in [1, 1000000]"),
             ("inner_iterations", 1 <= self.inner_iterations <= 100_000, "int in [1, 100000]"),
             ("n_emitters", 1 <= self.n_emitters <= 1000, "int in [1, 1000]"),
             ("batch_size", 2 <= self.batch_size <= 10_000, "int in [2, 10000]"),

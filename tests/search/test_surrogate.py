@@ -162,6 +162,8 @@ def test_same_seed_same_scenarios_in_any_order_thread_or_not_and_on_replay():
 def test_settings_are_checked():
     with pytest.raises(ConfigError, match=r"surrogate\.round_size"):
         RunConfig.from_dict({"algorithm": "surrogate", "surrogate": {"round_size": 0}})
+    with pytest.raises(ConfigError, match=r"surrogate\.n_init: expected int in \[2, 1000000\], got 10000000000"):
+        RunConfig.from_dict({"algorithm": "surrogate", "surrogate": {"n_init": 10**10}})
     with pytest.raises(ConfigError, match=r"surrogate\.kappa"):
         RunConfig.from_dict({"algorithm": "surrogate", "surrogate": {"kappa": -1.0}})
     with pytest.raises(ConfigError, match=r"surrogate\.nope"):
