@@ -46,27 +46,32 @@ ALG_COLOURS = {"map-elites": "tab:red", "cma-es": "tab:blue", "random": "tab:gra
                "cma-mae": "tab:purple", "cma-mae-lab": "tab:pink", "surrogate": "tab:green"}
 
 
+def _plot_groups(ax: Any, groups: Mapping[tuple[str, str], Sequence[Run]], column: str, scale: float) -> None:
+    """Per (algorithm, policy): the mean of ``column`` x ``scale`` over its runs' progress,
+    and the min-max band."""
+    for (alg, policy), runs in groups.items():
+        x, ys = _curves(runs, column)
+        if not len(x):
+            continue
+        ys = ys * scale
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            mean, lo, hi = np.nanmean(ys, 0), np.nanmin(ys, 0), np.nanmax(ys, 0)
+        c = ALG_COLOURS.get(alg)
+        ax.plot(x, mean, color=c, lw=1.4, label=f"{row_title(alg, policy)} (n={len(runs)})")
+        ax.fill_between(x, lo, hi, color=c, alpha=0.2, lw=0)
+
+
 def plot_progress(groups: Mapping[str, Mapping[tuple[str, str], Sequence[Run]]], path: Path) -> Path:
     """QD-score (top) and coverage (bottom) over evaluations, one column per space; per
     algorithm the mean over trials and the min-max band."""
     labels = list(groups)
     fig = _figure(4.8 * len(labels), 7.2)
-    colours = ALG_COLOURS
     for j, label in enumerate(labels):
         for i, (column, ylabel, scale) in enumerate((("qd_score", "QD-score [s]", 1.0),
                                                      ("coverage", "coverage [%]", 100.0))):
             ax = fig.add_subplot(2, len(labels), i * len(labels) + j + 1)
-            for (alg, policy), runs in groups[label].items():
-                x, ys = _curves(runs, column)
-                if not len(x):
-                    continue
-                ys = ys * scale
-                with warnings.catch_warnings():
-                    warnings.simplefilter("ignore")
-                    mean, lo, hi = np.nanmean(ys, 0), np.nanmin(ys, 0), np.nanmax(ys, 0)
-                c = colours.get(alg)
-                ax.plot(x, mean, color=c, lw=1.4, label=f"{row_title(alg, policy)} (n={len(runs)})")
-                ax.fill_between(x, lo, hi, color=c, alpha=0.2, lw=0)
+            _plot_groups(ax, groups[label], column, scale)
             ax.set_xlabel("evaluations")
             ax.set_ylabel(ylabel)
             ax.grid(True, alpha=0.3)
@@ -120,17 +125,7 @@ def plot_against_lab(groups: Mapping[tuple[str, str], Sequence[Run]],
     for i, (column, ylabel, scale, k) in enumerate((("coverage", "coverage [%]", 100.0, 0),
                                                     ("qd_score", "QD-score [s]", 1.0, 1))):
         ax = fig.add_subplot(1, 2, i + 1)
-        for (alg, policy), runs in groups.items():
-            x, ys = _curves(runs, column)
-            if not len(x):
-                continue
-            ys = ys * scale
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore")
-                mean, lo, hi = np.nanmean(ys, 0), np.nanmin(ys, 0), np.nanmax(ys, 0)
-            c = ALG_COLOURS.get(alg)
-            ax.plot(x, mean, color=c, lw=1.4, label=f"{row_title(alg, policy)} (n={len(runs)})")
-            ax.fill_between(x, lo, hi, color=c, alpha=0.2, lw=0)
+        _plot_groups(ax, groups, column, scale)
         for j, (name, (n_runs, points)) in enumerate(lab.items()):
             xs = sorted(points)
             ax.plot(xs, [points[e][k] for e in xs], ls=":", marker=markers[j % len(markers)], color="black",
