@@ -50,8 +50,8 @@ def main(argv: list[str] | None = None) -> int:
         _, t = propose_round(space, RoundInputs(x[:n], y[:n], m[:n], np.empty((0, x.shape[1])), n_out, (0, 2)),
                              settings)
         total = t.train_s + t.search_s + t.select_s
-        print(f"{n:<7d} {t.train_s:7.2f}  {t.search_s:8.2f}  {t.predict_s:9.2f}  {t.queries:7d}  "
-              f"{t.queries / max(t.predict_s, 1e-9):9.0f}  {t.select_s:8.2f}  {total:7.2f}")
+        print(f"{n:<7d} {t.train_s:7.3f}  {t.search_s:8.3f}  {t.predict_s:9.3f}  {t.queries:7d}  "
+              f"{t.queries / max(t.predict_s, 1e-9):9.0f}  {t.select_s:8.3f}  {total:7.3f}")
     return 0
 
 

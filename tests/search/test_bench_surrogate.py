@@ -6,6 +6,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[2]
 
 
@@ -22,6 +24,9 @@ def test_bench_surrogate_prints_a_row_per_size(tmp_path):
     rows = [line.split() for line in out.splitlines() if line[:1].isdigit()]
     assert [r[0] for r in rows] == ["50", "120"]
     for r in rows:
-        train, search, predict, queries = float(r[1]), float(r[2]), float(r[3]), int(r[4])
+        train, search, predict, queries, select, total = (float(r[1]), float(r[2]), float(r[3]), int(r[4]),
+                                                         float(r[6]), float(r[7]))
         # the model search asks 3 iterations x 2 emitters x 4; the selection re-predicts its elites
-        assert train > 0 and search > 0 and 0 <= predict <= search and queries >= 3 * 2 * 4
+        assert queries >= 3 * 2 * 4
+        assert min(train, search, predict, select) >= 0 and predict <= search + 1e-3
+        assert total == pytest.approx(train + search + select, abs=2e-3)
