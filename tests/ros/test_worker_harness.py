@@ -205,7 +205,14 @@ def test_user_input_beside_the_simulated_user_fails_naming_both(ros_group, start
     start_worker()
     ros_group.python("-m", "sa_qd_worker.ros.user_input_node", "--ros-args", "-r", f"__ns:={NS}", name="user_input",
                      cwd=str(ROOT))
-    res = call(SCENARIOS["two_goals"], {"ready_timeout_s": 5})
+    # The user input node prints no ready line: until its publisher is discovered an episode
+    # has one commander and may run; the rule is checked once the second one is on the graph.
+    deadline = time.monotonic() + 60
+    while True:
+        res = call(SCENARIOS["two_goals"], {"ready_timeout_s": 5})
+        if not res.ok or time.monotonic() > deadline:
+            break
+        time.sleep(1.0)
     assert not res.ok
     assert f"one publisher of {NS}/human/cmd_vel (found 2" in res.error, res.error
     assert f"{NS}/human (geometry_msgs/msg/Twist)" in res.error and f"{NS}/user_input (" in res.error, res.error
