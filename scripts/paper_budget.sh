@@ -21,19 +21,9 @@ COMMIT=1
 [ "${1:-}" = "--no-commit" ] && COMMIT=0
 PROCS="${PROCS:-2}"
 
-export_trials() {  # export_trials EXPERIMENT_DIR: summaries of its finished trials, committed
-  local src="$1" dst="$SUMMARY/$(basename "$1")" written
-  written=$(PYTHONPATH="${PYTHONPATH:-$ROOT}" "$(dirname "$SAQD")/python" "$ROOT/scripts/export_summaries.py" "$src" "$dst")
-  [ -n "$written" ] || return 0
-  echo "$written" | sed 's/^/[paper_budget] exported /'
-  if [ "$COMMIT" = 1 ]; then
-    for _ in 1 2 3 4 5; do
-      git -C "$SUMMARY_REPO" add "$dst" && \
-        git -C "$SUMMARY_REPO" commit -q -m "paper budget: $(echo "$written" | wc -l) finished trial(s) of $(basename "$1") (summaries)" -- "$dst" && break
-      sleep 2  # another git process holds the index lock
-    done
-  fi
-}
+BUDGET_NAME="paper budget"
+# shellcheck source=export_trials.sh
+. "$ROOT/scripts/export_trials.sh"
 
 run_cell() {  # run_cell EXPERIMENT OUT TRIAL ARGS...
   local exp=$1 out=$2 trial=$3; shift 3

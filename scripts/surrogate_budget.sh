@@ -23,19 +23,9 @@ COMMIT=1
 PROCS="${PROCS:-2}"
 STEPS="${STEPS:-1 2 3 4 5}"
 
-export_trials() {  # export_trials EXPERIMENT_DIR: summaries of its finished trials, committed
-  local src="$1" dst="$SUMMARY/$(basename "$1")" written
-  written=$("$(dirname "$SAQD")/python" "$ROOT/scripts/export_summaries.py" "$src" "$dst")
-  [ -n "$written" ] || return 0
-  echo "$written" | sed 's/^/[surrogate_budget] exported /'
-  if [ "$COMMIT" = 1 ]; then
-    for _ in 1 2 3 4 5; do
-      git -C "$SUMMARY_REPO" add "$dst" && \
-        git -C "$SUMMARY_REPO" commit -q -m "surrogate budget: $(echo "$written" | wc -l) finished trial(s) of $(basename "$1") (summaries)" -- "$dst" && break
-      sleep 2  # another git process holds the index lock
-    done
-  fi
-}
+BUDGET_NAME="surrogate budget"
+# shellcheck source=export_trials.sh
+. "$ROOT/scripts/export_trials.sh"
 
 run_cell() {  # run_cell SPACE ALGORITHM TRIAL
   "$SAQD" experiment table1 --trials 1 --first-trial "$3" --out "$RUNS/table1" --procs "$PROCS" \
