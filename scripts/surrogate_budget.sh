@@ -9,7 +9,7 @@
 #      last two are results/paper-budget's)
 # Run directories go to runs/surrogate (not committed), summaries to
 # results/surrogate-budget/ (committed). Killed at any point, the next call resumes the
-# unfinished trial and skips the finished ones.
+# unfinished trial and skips the finished ones (a committed summary counts as finished).
 # Usage: [SUMMARY_REPO=DIR] [STEPS="1 2 3 4 5"] scripts/surrogate_budget.sh [--no-commit]
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -28,6 +28,11 @@ BUDGET_NAME="surrogate budget"
 . "$ROOT/scripts/export_trials.sh"
 
 run_cell() {  # run_cell SPACE ALGORITHM TRIAL
+  # A trial whose summary is committed is finished, even when its run directory is gone
+  # (a fresh checkout holds results/ but not runs/).
+  if [ -d "$SUMMARY/table1/$1/$2/trial-$3" ]; then
+    echo "[surrogate_budget] $1 $2 trial-$3: summary committed, skipped"; return 0
+  fi
   "$SAQD" experiment table1 --trials 1 --first-trial "$3" --out "$RUNS/table1" --procs "$PROCS" \
     --no-plots --evaluations 10000 --spaces "$1" --algorithms "$2"
   export_trials "$RUNS/table1"
