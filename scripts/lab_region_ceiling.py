@@ -12,25 +12,9 @@ Usage: scripts/lab_region_ceiling.py   (about a minute)
 
 from __future__ import annotations
 
-import copy
-
+from sa_qd_master.search.lab_region import lab_space
 from sa_qd_master.search.reachable_cells import axis_extent, reachable_share
-from sa_qd_master.search.spaces import BehaviourSpace, make_space
-
-LAB_X = (0.52, 0.68)
-LAB_Y = (-0.08, 0.18)
-
-
-def lab_space() -> BehaviourSpace:
-    """sa-qd's distance-variation space with 2 goals, its goal box replaced by the lab's."""
-    space = make_space("distance-variation", goals=2)
-    enc = copy.copy(space.encoding)
-    enc.lower = enc.lower.copy()
-    enc.upper = enc.upper.copy()
-    for i in range(2):
-        enc.lower[2 * i:2 * i + 2] = (LAB_X[0], LAB_Y[0])
-        enc.upper[2 * i:2 * i + 2] = (LAB_X[1], LAB_Y[1])
-    return BehaviourSpace(name=space.name, measures=space.measures, n_goals=2, encoding=enc)
+from sa_qd_master.search.spaces import make_space
 
 
 def main() -> None:
