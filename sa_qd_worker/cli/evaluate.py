@@ -12,7 +12,13 @@ from pathlib import Path
 
 from sa_qd_assist.policies.registry import POLICY_NAMES
 from sa_qd_worker.cli.flag_types import seconds
-from sa_qd_worker.cli.shared_flags import add_deprecated_spelling, add_policy_flag, add_sim_flag, add_transport_flag
+from sa_qd_worker.cli.shared_flags import (
+    add_deprecated_spelling,
+    add_policy_flag,
+    add_robot_flag,
+    add_sim_flag,
+    add_transport_flag,
+)
 from sa_qd_worker.sim.human_model import ADVANCE_RULES, DEFAULT_ADVANCE_RULE
 
 POLICIES = POLICY_NAMES
@@ -22,6 +28,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("scenario", help="scenario JSON file (see README: goals, human_goal, disturbances, obstacle)")
     add_policy_flag(p, POLICIES, default="ho", help="assistance policy (default ho)")
     add_sim_flag(p)
+    add_robot_flag(p, default=None, help="the simulated robot (local transport; over ROS: the worker's "
+                                         "sa-qd worker --robot)")
     p.add_argument("--rate", type=float, default=None, metavar="HZ", help="control rate [Hz]")
     p.add_argument("--advance-rule", choices=ADVANCE_RULES, default=DEFAULT_ADVANCE_RULE,
                    help=f"the simulated user's waypoint-advance rule (default {DEFAULT_ADVANCE_RULE}: the "
@@ -62,6 +70,10 @@ def run(args: argparse.Namespace) -> int:
     want_trace = bool(args.trace or args.plot)
     t0 = time.perf_counter()
     if args.transport == "ros":
+        if args.robot is not None:
+            print("sa-qd evaluate: --robot needs --transport local (over ROS the worker's robot runs: "
+                  "sa-qd worker --robot NAME)", file=sys.stderr)
+            return 2
         if want_trace:
             print("sa-qd evaluate: --trace/--plot need --transport local (the bag holds the "
                   "ROS run; use sa-qd replay BAG --plot)", file=sys.stderr)
@@ -78,7 +90,7 @@ def run(args: argparse.Namespace) -> int:
             return 1
     else:
         res = run_episode(scenario, args.policy, sim=args.sim, rate_hz=rate, trace=want_trace,
-                          advance_rule=args.advance_rule)
+                          advance_rule=args.advance_rule, robot=args.robot)
         out = res.to_dict()
         out["policy"] = args.policy
         out["wall_time"] = time.perf_counter() - t0

@@ -7,6 +7,7 @@ The vocabulary (docs/design.md, layer 7):
 
 * ``--policy NAME``: the assistance policy (``external``: the worker drives whatever node
   serves its namespace). ``--sim kinematic|dynamic``. ``--rate HZ``: always a control rate.
+  ``--robot NAME``: the simulated robot (``jaco2``, the default, or ``panda``).
 * ``--transport local|ros``: ``local`` = the workers' episode code in local processes, no
   ROS; ``ros`` = through ROS 2 workers. ``--procs N`` (local), ``--wait-workers N`` (ros).
 * ``--wait-timeout S``: how long a command waits for the ROS peers it needs before it starts
@@ -27,11 +28,12 @@ from collections.abc import Sequence
 from typing import Any
 
 from sa_qd_worker.cli.flag_types import count, seconds
+from sa_qd_worker.sim.robots import DEFAULT_ROBOT, ROBOT_NAMES
 from sa_qd_worker.sim.sim_modes import DEFAULT_SIM_MODE, SIM_MODES
 
 __all__ = ["TRANSPORTS", "DeprecatedSpelling", "add_bag_flags", "add_deprecated_spelling", "add_namespace_flag",
-           "add_policy_flag", "add_progress_flag", "add_sim_flag", "add_transport_arguments", "add_transport_flag",
-           "add_wait_timeout", "deprecated_spellings"]
+           "add_policy_flag", "add_progress_flag", "add_robot_flag", "add_sim_flag", "add_transport_arguments",
+           "add_transport_flag", "add_wait_timeout", "deprecated_spellings"]
 
 TRANSPORTS: tuple[str, ...] = ("local", "ros")
 
@@ -86,6 +88,15 @@ def add_sim_flag(p: argparse.ArgumentParser, *, default: str | None = DEFAULT_SI
     return p.add_argument("--sim", choices=SIM_MODES, default=default,
                           help=f"{help}: kinematic (joint velocities integrated) or dynamic (full physics) "
                                f"({shown})")
+
+
+def add_robot_flag(p: argparse.ArgumentParser, *, default: str | None = DEFAULT_ROBOT,
+                   help: str = "the simulated robot") -> argparse.Action:
+    """``--robot NAME`` (:data:`~sa_qd_worker.sim.robots.ROBOTS`)."""
+    shown = f"default {default}" if default else f"default {DEFAULT_ROBOT}"
+    return p.add_argument("--robot", choices=ROBOT_NAMES, default=default, metavar="ROBOT",
+                          help=f"{help}: jaco2 (Kinova JACO2, 6 joints) or panda (Franka Panda, 7 joints, "
+                               f"from pybullet_data) ({shown})")
 
 
 def add_transport_flag(p: argparse.ArgumentParser, *, default: str, why: str) -> argparse.Action:

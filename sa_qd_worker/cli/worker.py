@@ -30,11 +30,13 @@ from sa_qd_worker.cli.shared_flags import (
     add_bag_flags,
     add_namespace_flag,
     add_policy_flag,
+    add_robot_flag,
     add_sim_flag,
     add_wait_timeout,
 )
 from sa_qd_worker.ros.bag import default_bag_dir
 from sa_qd_worker.ros.request_options import ASSIST_CHOICES, CONTRACTS, STEPPING
+from sa_qd_worker.sim.robots import DEFAULT_ROBOT, ROBOT_NAMES
 
 NODE_LAYOUTS = ("inprocess", "processes")
 DEFAULT_NODES = "inprocess"
@@ -112,6 +114,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         f"(default {DEFAULT_NODES})")
     add_bag_flags(p, what="never, for any evaluation")
     add_sim_flag(p, help="default simulation mode (a request's options_json.sim overrides it)")
+    add_robot_flag(p, help="the simulated robot of this worker's arm")
     add_namespace_flag(p, default=None, old="--prefix",
                        help="namespace of the workers: this one's nodes are in <namespace>/<id> "
                             "(default /sa_qd/workers, where the master looks)")
@@ -128,7 +131,8 @@ class WorkerStack:
     Args:
         worker_id: the worker id. assist: a policy name or ``external``.
         nodes: ``inprocess`` or ``processes``. bag_dir: None = no bags.
-        sim: default simulation mode. ros_args: extra ROS arguments for every node.
+        sim: default simulation mode. robot: the arm's robot (a name of ``sim.robots.ROBOTS``).
+        ros_args: extra ROS arguments for every node.
         prefix: namespace prefix; the namespace is ``<prefix>/<worker_id>``.
         contract: ``sa_qd`` or ``standard`` (needs ``assist='external'``). stepping:
             ``sim-time`` or ``wall-clock`` (standard contract). user_stamped, robot_stamped:
@@ -138,7 +142,8 @@ class WorkerStack:
     def __init__(self, *, worker_id: str, assist: str = "ho", nodes: str = DEFAULT_NODES,
                  bag_dir: Path | None = None, sim: str = "kinematic", ros_args: list[str] | None = None,
                  prefix: str | None = None, executor: str = DEFAULT_EXECUTOR, contract: str = "sa_qd",
-                 stepping: str = "sim-time", user_stamped: bool = False, robot_stamped: bool = False) -> None:
+                 stepping: str = "sim-time", user_stamped: bool = False, robot_stamped: bool = False,
+                 robot: str = DEFAULT_ROBOT) -> None:
         from sa_qd_worker.ros.worker_names import DEFAULT_WORKER_NS, worker_namespace
 
         if assist not in ASSIST_CHOICES:
@@ -166,6 +171,9 @@ class WorkerStack:
         self.executor_kind = executor
         self.bag_dir = bag_dir
         self.sim = sim
+        if robot not in ROBOT_NAMES:
+            raise ValueError(f"robot: expected one of {', '.join(ROBOT_NAMES)}, got {robot!r}")
+        self.robot = robot
         self.ros_args = list(ros_args or [])
         self.nodes: list[Any] = []
         self.group = None
@@ -204,6 +212,7 @@ class WorkerStack:
         self.executor = make_executor(self.executor_kind)
         arm = ArmNode(namespace=ns, **lean_node_kwargs([
             Parameter("sim", value=self.sim), Parameter("contract", value=self.contract),
+            Parameter("robot", value=self.robot),
             Parameter("user_stamped", value=self.user_stamped), Parameter("robot_stamped", value=self.robot_stamped)]))
         self.nodes.append(arm)
         relayed = self.contract == "standard"
@@ -355,7 +364,7 @@ def run(args: argparse.Namespace) -> int:
         stack = WorkerStack(worker_id=worker_id, assist=args.policy, nodes=args.nodes, bag_dir=bag_dir,
                             sim=args.sim, ros_args=args.ros_args, prefix=args.namespace, executor=args.executor,
                             contract=args.contract, stepping=args.stepping, user_stamped=args.user_stamped,
-                            robot_stamped=args.robot_stamped)
+                            robot_stamped=args.robot_stamped, robot=args.robot)
     except ValueError as exc:
         print(f"sa-qd worker: {exc}", file=sys.stderr)
         return 2

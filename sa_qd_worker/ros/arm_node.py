@@ -1,4 +1,5 @@
-"""Arm node: the PyBullet JACO2 arm behind the teleop topics (docs/topics.md).
+"""Arm node: the PyBullet arm behind the teleop topics (docs/topics.md); parameter ``robot``
+(a name of :data:`sa_qd_worker.sim.robots.ROBOTS`, default ``jaco2``) picks the robot.
 
 Owns a :class:`sa_qd_worker.sim.episode.Episode` per episode. Publishes ``clock`` (sim time),
 ``joint_states``, ``ee_pose``, the latched ``scene`` and ``episode_start``; subscribes the
@@ -68,6 +69,7 @@ from sa_qd_worker.ros.stepping_record import SteppingRecord, tick_ranges
 from sa_qd_worker.sim.episode import DEFAULT_RATE_HZ, SIM_MODES, Episode, shared_arm
 from sa_qd_worker.sim.human_model import DEFAULT_ADVANCE_RULE
 from sa_qd_worker.sim.lockstep import TickInputs
+from sa_qd_worker.sim.robots import DEFAULT_ROBOT, ROBOTS
 
 __all__ = ["ArmNode", "EpisodeConfig", "main"]
 
@@ -167,7 +169,10 @@ class ArmNode(Node):
         if self.contract not in CONTRACTS:
             raise ValueError(f"parameter contract: expected one of {', '.join(CONTRACTS)}, got {self.contract!r}")
         self.standard = self.contract == "standard"
-        self.arm = shared_arm(self.sim)
+        self.robot = self.declare_parameter("robot", DEFAULT_ROBOT).value  # a name of sim.robots.ROBOTS
+        if self.robot not in ROBOTS:
+            raise ValueError(f"parameter robot: expected one of {', '.join(ROBOTS)}, got {self.robot!r}")
+        self.arm = shared_arm(self.sim, self.robot)
         self.joint_names = tuple(getattr(self.arm, "joint_names", ()))
         published, subscribed = list(_PUBLISHED), list(_SUBSCRIBED)
         self._robot_cls = TwistStamped if self.standard and self.robot_stamped else Twist
@@ -270,7 +275,7 @@ class ArmNode(Node):
         """
         if self.busy:
             raise RuntimeError("start_episode() while an episode is running")
-        arm = self.arm if config.sim in (None, self.sim) else shared_arm(config.sim)
+        arm = self.arm if config.sim in (None, self.sim) else shared_arm(config.sim, self.robot)
         self._ep = Episode(scenario, arm=arm, rate_hz=config.rate_hz, advance_rule=config.advance_rule)
         self._cfg = config
         self._inputs = TickInputs(lockstep=config.lockstep,
@@ -754,7 +759,7 @@ class ArmNode(Node):
 def main(args: list[str] | None = None) -> int:
     """Standalone: run the episode of parameter ``scenario`` (a JSON file), print the result
     as JSON and exit. Parameters: ``scenario``, ``lockstep`` (default false: wall-clock pace),
-    ``rate_hz``, ``wait_human``, ``wait_assist``, ``sim``, ``frame_id``."""
+    ``rate_hz``, ``wait_human``, ``wait_assist``, ``sim``, ``frame_id``, ``robot``."""
     from sa_qd_assist.core.scenario import load_scenario
 
     rclpy.init(args=args)

@@ -8,14 +8,15 @@ the full message definitions, read by ``ros2 bag``, rosbags, the ``mcap`` ROS 2 
 Foxglove and RViz (via ``ros2 bag play``) like any other topic; the standard contract's arm
 also publishes the same bytes live (:func:`tf_cdr`, :func:`tf_static_cdr`, :func:`objects_cdr`).
 
-* ``/tf`` (tf2_msgs/TFMessage), one per tick: every moving link of the JACO2, its PyBullet
+* ``/tf`` (tf2_msgs/TFMessage), one per tick: every moving link of the arm, its PyBullet
   link state (:meth:`sa_qd_worker.sim.arm.JacoArm.link_poses`) as a transform from
   ``base_link``.
 * ``/tf_static`` (tf2_msgs/TFMessage, latched), once: ``base_link`` -> the URDF root
-  ``base`` (identity) and every fixed joint (link base, end effector, grasp point).
-* ``/robot_description`` (std_msgs/String, latched), once: the shipped URDF with a visual
-  copy of each collision hull, meshes as ``file://`` URIs of this installation
-  (:func:`sa_qd_worker.sim.robot_description.visual_urdf`).
+  (JACO2 ``base``, Panda ``panda_link0``; the robot's base pose, identity for both) and every
+  fixed joint (JACO2: link base, end effector, grasp point).
+* ``/robot_description`` (std_msgs/String, latched), once: the arm's URDF with a visual
+  copy of each collision hull of a link without visuals, meshes as ``file://`` URIs of this
+  installation (:func:`sa_qd_worker.sim.robot_description.visual_urdf`).
 * ``/scene_markers`` (visualization_msgs/MarkerArray), all in ``base_link``: at the start
   the table, the goal bottles (cylinders), the grasp targets (arrows along the approach
   direction), the obstacle (sphere), the simulated user's waypoints (line strip and
@@ -185,7 +186,8 @@ class VizRecorder:
         m, stamp = self.m, ns + self.offset_ns
         self.rec.write(self.topics["tf_static"], ns, tf_static_cdr(self.arm, stamp, self.frame_id, m))
         self.rec.write(self.topics["robot_description"], ns,
-                       m.cdr(m.String(data=visual_urdf()), VIZ_TOPICS["robot_description"][1]))
+                       m.cdr(m.String(data=visual_urdf(robot=getattr(self.arm, "robot", None))),
+                             VIZ_TOPICS["robot_description"][1]))
         n = self.scene.n_goals
         probs = [1.0 / n] * n if belief is None else [float(p) for p in belief]
         markers = self._scene_markers(stamp) + self._belief_markers(stamp, probs)
@@ -258,10 +260,11 @@ def tf_cdr(arm: Any, stamp_ns: int, frame_id: str = "base_link") -> bytes:
 
 
 def tf_static_cdr(arm: Any, stamp_ns: int, frame_id: str = "base_link", msgs: Any = None) -> bytes:
-    """CDR of the ``/tf_static`` message: ``frame_id`` -> the URDF root (identity) and every
-    fixed joint of ``arm``, stamp [ns]."""
+    """CDR of the ``/tf_static`` message: ``frame_id`` -> the URDF root (the arm's base pose)
+    and every fixed joint of ``arm``, stamp [ns]."""
     m = msgs or _msgs()
-    static = [m.transform(stamp_ns, frame_id, arm.root_link, (0.0, 0.0, 0.0), _IDENTITY)]
+    base_pos, base_quat = getattr(arm, "base_pose", ((0.0, 0.0, 0.0), _IDENTITY))
+    static = [m.transform(stamp_ns, frame_id, arm.root_link, base_pos, base_quat)]
     static += [m.transform(stamp_ns, parent, child, pos, quat) for parent, child, pos, quat in arm.fixed_links()]
     return m.cdr(m.TFMessage(transforms=static), VIZ_TOPICS["tf_static"][1])
 

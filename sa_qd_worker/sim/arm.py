@@ -1,11 +1,13 @@
-"""Kinova JACO2 6-DOF arm (j2s6s200) in PyBullet, driven by Cartesian velocity commands.
+"""A robot arm in PyBullet, driven by Cartesian velocity commands: the Kinova JACO2 6-DOF
+(j2s6s200, the default) or another :class:`~.robots.RobotSpec` (the Franka Panda, 7 joints).
 
 World (one ``pybullet.DIRECT`` connection per :class:`JacoArm`; PyBullet world = the robot
 **base frame** of :mod:`sa_qd_assist.core.frame`): the robot (:mod:`.arm_model`) at the origin
 on a table, a pool of 3 bottles on the goal positions and a probe sphere at the obstacle's
 centre, all scenery that never collides (:mod:`.arm_scenery`). The arm has no
 self-collision. With nothing colliding, the kinematic and dynamic modes move the arm the same
-way. End effector = ``j2s6s200_grasp_point`` (:data:`~.arm_model.EE_LINK_NAME`).
+way. End effector = the spec's ``ee_link`` (JACO2: ``j2s6s200_grasp_point``); joints off the
+arm chain (the Panda's fingers) are held at their spec positions.
 
 Control (:meth:`JacoArm.step`): a reference pose integrates the commanded twist (position
 by ``v dt``, orientation by ``exp(w dt)``); each control tick computes
@@ -24,8 +26,11 @@ reference never leads the arm by more than ``MAX_POSITION_ERROR`` / ``MAX_ORIENT
   240 Hz substep instead was measured (scripts/bench_arm.py) to cut the max tracking error
   only from 0.026 to 0.018 mm (40 Hz control) at 6x the cost, so it is not done.
 * ``mode="dynamic"``: gravity on, ``VELOCITY_CONTROL`` motors with the URDF efforts
-  (40, 80, 40, 20, 20, 20 N m) as maximum forces, ``round(dt * physics_hz)``
+  (JACO2: 40, 80, 40, 20, 20, 20 N m) as maximum forces (held joints: position motors), ``round(dt * physics_hz)``
   ``stepSimulation`` calls of ``1 / physics_hz`` s; default solver iterations.
+
+Over 500 lines: one class holds the arm's construction and its per-tick path (``step_floats``,
+``_control``: Python floats, no indirection); the model, scenery and start pose are modules.
 
 Determinism: no randomness; :meth:`JacoArm.reset` restores the state saved once after
 placing the arm at its start pose (``saveState``/``restoreState`` with
@@ -50,6 +55,8 @@ from sa_qd_worker.sim.arm_model import (
     JOINT_NAMES,
     URDF_PATH,
     fixed_link_poses,
+    held_jacobian,
+    hold_joints,
     load_robot,
     moving_link_poses,
 )
@@ -62,6 +69,7 @@ from sa_qd_worker.sim.arm_scenery import (  # TABLE_*: still imported from here 
     add_table,
     placement_of,
 )
+from sa_qd_worker.sim.robots import RobotSpec, resolve_robot
 from sa_qd_worker.sim.sim_modes import SIM_MODES
 from sa_qd_worker.sim.start_pose import START_SEED, solve_start_pose
 
@@ -98,16 +106,18 @@ def _solve(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 # ----------------------------------------------------------------------------- the arm
 class JacoArm:
-    """The JACO2 arm on a table with bottles and an optional obstacle, one PyBullet client.
+    """A robot arm (default the JACO2) on a table with bottles and an optional obstacle, one
+    PyBullet client; n arm joints (JACO2 6, Panda 7).
 
     Args:
         mode: ``"kinematic"`` (joint velocities integrated and set, no dynamics) or
             ``"dynamic"`` (velocity motors, gravity, ``stepSimulation``).
         physics_hz: physics rate [Hz] (dynamic mode: ``round(dt * physics_hz)`` substeps
             per control period), >= 1.
+        robot: a :class:`~.robots.RobotSpec` or a name of :data:`~.robots.ROBOTS` (default jaco2).
     Raises:
-        ValueError: unknown ``mode`` or bad ``physics_hz``.
-        RuntimeError: the start pose could not be solved.
+        ValueError: unknown ``mode``, ``robot`` or bad ``physics_hz``.
+        RuntimeError: the robot does not load or the start pose could not be solved.
 
     Usage::
 
@@ -117,7 +127,7 @@ class JacoArm:
             pos, quat = arm.ee_pose()
     """
 
-    def __init__(self, *, mode: str = "kinematic", physics_hz: int = 240) -> None:
+    def __init__(self, *, mode: str = "kinematic", physics_hz: int = 240, robot: RobotSpec | str | None = None) -> None:
         if mode not in MODES:
             raise ValueError(f"mode: expected one of {', '.join(MODES)}, got {mode!r}")
         if (
@@ -128,6 +138,7 @@ class JacoArm:
             raise ValueError(f"physics_hz: expected an int >= 1, got {physics_hz!r}")
         self._mode = mode
         self._physics_hz = int(physics_hz)
+        self._spec = resolve_robot(robot)
         self._cid: int | None = None
         cid = pybullet.connect(pybullet.DIRECT)
         if cid < 0:
@@ -150,7 +161,7 @@ class JacoArm:
 
         self._table = add_table(cid)  # the scenery: the table before the robot, the rest after it
 
-        model = self._model = load_robot(cid)
+        model = self._model = load_robot(cid, self._spec)
         self._robot = model.robot
         self._joints = model.joints
         self._root_link = model.root_link
@@ -158,12 +169,13 @@ class JacoArm:
         self._limited, self._lower, self._upper = model.limited, model.lower, model.upper
         self._vlim = model.vlim
         self._forces = model.forces
-        self._limited_idx = [i for i in range(6) if self._limited[i]]
+        n = len(self._joints)
+        self._limited_idx = [i for i in range(n) if self._limited[i]]
         self._lower_l = self._lower.tolist()
         self._upper_l = self._upper.tolist()
         self._inv_vlim = (1.0 / self._vlim).tolist()
         self._damping = (DLS_DAMPING * DLS_DAMPING) * np.eye(6)
-        self._zeros6 = [0.0] * 6
+        self._zeros6 = [0.0] * n  # (n,): named for the JACO2's 6
         self._last_dt: Any = None  # the control period last checked by step() [s], and its substeps
         self._n_sub = 0
         # Default PyBullet velocity motors off in both modes; dynamic mode sets its own.
@@ -171,30 +183,31 @@ class JacoArm:
             self._robot,
             self._joints,
             pybullet.VELOCITY_CONTROL,
-            targetVelocities=[0.0] * 6,
-            forces=[0.0] * 6,
+            targetVelocities=[0.0] * n,
+            forces=[0.0] * n,
             physicsClientId=cid,
         )
+        hold_joints(cid, model, motors=self._mode == "dynamic")
 
         self._scenery = Scenery(cid)
 
         self._q_start = self._solve_start_pose()
         self._set_joint_state(self._q_start.tolist(), self._zeros6)
         if self._mode == "dynamic":
-            self._set_motors(np.zeros(6))
+            self._set_motors(np.zeros(n))
         self._saved_state = pybullet.saveState(physicsClientId=cid)
         self._restore()
 
     def _solve_start_pose(self) -> np.ndarray:
-        """Joint angles (6,) [rad] putting the grasp point at the start pose (see :mod:`.start_pose`)."""
+        """Joint angles (n,) [rad] putting the grasp point at the start pose (see :mod:`.start_pose`)."""
         return solve_start_pose(self._set_joint_state, self._ee_link_pose, self._jacobian,
-                                self._limited, self._lower, self._upper)
+                                self._limited, self._lower, self._upper, seed=self._spec.home_joints)
 
     # ------------------------------------------------------------------ low level
     # Per-tick state is kept in Python floats (lists/tuples): on 3- and 6-vectors that is
     # several times faster than numpy, and step() runs ~10^3 times per episode.
     def _set_joint_state(self, q: list[float], qd: list[float]) -> None:
-        """Set the joint angles (6,) [rad] and speeds (6,) [rad/s], lists of Python floats."""
+        """Set the joint angles (n,) [rad] and speeds (n,) [rad/s], lists of Python floats."""
         pybullet.resetJointStatesMultiDof(
             self._robot,
             self._joints,
@@ -225,8 +238,10 @@ class JacoArm:
         return np.array(state[0], dtype=np.float64), tuple(state[1])
 
     def _jacobian(self, q: list[float]) -> np.ndarray:
-        """(6, 6) geometric Jacobian [linear; angular] of the grasp point at ``q`` (6 Python
+        """(6, n) geometric Jacobian [linear; angular] of the grasp point at ``q`` (n Python
         floats [rad]), base frame."""
+        if self._model.dof_columns is not None:  # held joints among the movable ones (Panda fingers)
+            return held_jacobian(self._cid, self._model, q)
         lin, ang = pybullet.calculateJacobian(
             self._robot,
             self._ee_link,
@@ -236,7 +251,7 @@ class JacoArm:
             self._zeros6,
             physicsClientId=self._cid,
         )
-        return np.array([*lin[0], *lin[1], *lin[2], *ang[0], *ang[1], *ang[2]]).reshape(6, 6)
+        return np.array([*lin[0], *lin[1], *lin[2], *ang[0], *ang[1], *ang[2]]).reshape(6, -1)
 
     def _update_pose(self) -> None:
         state = pybullet.getLinkState(
@@ -251,7 +266,7 @@ class JacoArm:
         if self._mode == "dynamic":
             self._set_motors(self._zeros6)
         self._q = self._q_start.tolist()
-        self._qd = [0.0] * 6
+        self._qd = list(self._zeros6)
         self._update_pose()
         self._p_ref = self._pos
         self._q_ref = self._quat
@@ -284,22 +299,32 @@ class JacoArm:
 
     @property
     def joint_names(self) -> tuple[str, ...]:
-        """Names of the 6 actuated joints, base to wrist."""
-        return JOINT_NAMES
+        """Names of the n actuated joints, base to wrist."""
+        return self._model.joint_names
+
+    @property
+    def robot(self) -> RobotSpec:
+        """The robot (its spec)."""
+        return self._spec
+
+    @property
+    def base_pose(self) -> tuple[tuple[float, ...], tuple[float, ...]]:
+        """The URDF root's pose in the scene (base) frame: ((x, y, z) [m], (x, y, z, w))."""
+        return self._model.base_pose
 
     @property
     def start_joint_positions(self) -> np.ndarray:
-        """(6,) joint angles [rad] of the start pose (a copy)."""
+        """(n,) joint angles [rad] of the start pose (a copy)."""
         return self._q_start.copy()
 
     @property
     def velocity_limits(self) -> np.ndarray:
-        """(6,) joint speed limits [rad/s]; commands use <= VELOCITY_LIMIT_FRACTION of them."""
+        """(n,) joint speed limits [rad/s]; commands use <= VELOCITY_LIMIT_FRACTION of them."""
         return self._vlim.copy()
 
     @property
     def joint_limits(self) -> tuple[np.ndarray, np.ndarray]:
-        """(lower (6,), upper (6,)) joint angle limits [rad]; +-inf for continuous joints."""
+        """(lower (n,), upper (n,)) joint angle limits [rad]; +-inf for continuous joints."""
         return self._lower.copy(), self._upper.copy()
 
     def reset(self, scene: Any) -> None:
@@ -351,7 +376,7 @@ class JacoArm:
 
         qdot = self._control(vx, vy, vz, wx, wy, wz)
         if self._mode == "kinematic":
-            q = [a + b * dt for a, b in zip(self._q, qdot, strict=False)]  # both (6,)
+            q = [a + b * dt for a, b in zip(self._q, qdot, strict=False)]  # both (n,)
             lower, upper = self._lower_l, self._upper_l
             for i in self._limited_idx:  # revolute joints stop at their limits
                 if q[i] < lower[i]:
@@ -396,7 +421,7 @@ class JacoArm:
     def _control(
         self, vx: float, vy: float, vz: float, wx: float, wy: float, wz: float
     ) -> list[float]:
-        """Joint velocities (6,) [rad/s] for the commanded twist from the current state."""
+        """Joint velocities (n,) [rad/s] for the commanded twist from the current state."""
         px, py, pz = self._pos
         rx, ry, rz = self._p_ref
         ex, ey, ez = rx - px, ry - py, rz - pz
@@ -419,7 +444,7 @@ class JacoArm:
         a = jac @ jac.T
         a += self._damping
         qdot = (jac.T @ _solve(a, xdot)).tolist()
-        ratio = max([abs(a) * b for a, b in zip(qdot, self._inv_vlim, strict=False)])  # both (6,)
+        ratio = max([abs(a) * b for a, b in zip(qdot, self._inv_vlim, strict=False)])  # both (n,)
         if ratio > VELOCITY_LIMIT_FRACTION:
             k = VELOCITY_LIMIT_FRACTION / ratio
             qdot = [a * k for a in qdot]
@@ -441,13 +466,13 @@ class JacoArm:
         return np.array(self._p_ref, dtype=np.float64), np.array(self._q_ref, dtype=np.float64)
 
     def joint_state(self) -> tuple[np.ndarray, np.ndarray]:
-        """(q (6,) [rad], qd (6,) [rad/s]) of the actuated joints, float64 copies."""
+        """(q (n,) [rad], qd (n,) [rad/s]) of the actuated joints, float64 copies."""
         self._check_open()
         return np.array(self._q, dtype=np.float64), np.array(self._qd, dtype=np.float64)
 
     @property
     def root_link(self) -> str:
-        """Name of the URDF's root link (``base``): it stays at the origin of the base frame."""
+        """Name of the URDF's root link (JACO2 ``base``): it stays at :attr:`base_pose`."""
         return self._root_link
 
     def fixed_links(self) -> list[tuple[str, str, tuple[float, ...], tuple[float, ...]]]:

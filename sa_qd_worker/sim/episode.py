@@ -29,6 +29,7 @@ from sa_qd_assist.core.scene import Scene
 from sa_qd_assist.policies.registry import make_policy
 from sa_qd_worker.sim.human_model import ADVANCE_RULES, DEFAULT_ADVANCE_RULE
 from sa_qd_worker.sim.rationality import rationality
+from sa_qd_worker.sim.robots import RobotSpec, resolve_robot
 from sa_qd_worker.sim.sim_modes import SIM_MODES
 
 #: Default control rate [Hz] (see docs/rate.md for the measurement that chose it).
@@ -74,7 +75,7 @@ class Observation(NamedTuple):
     Attributes:
         tick: control tick index, from 0. t: sim time [s] = tick * dt.
         ee_pos: (3,) end-effector position [m], base frame. ee_quat: (4,) xyzw.
-        q: (6,) joint angles [rad]. qd: (6,) joint velocities [rad/s].
+        q: (n,) joint angles [rad]. qd: (n,) joint velocities [rad/s] (JACO2 n = 6, Panda 7).
     """
 
     tick: int
@@ -143,7 +144,7 @@ class Episode:
 
     Args:
         scenario: the scenario (paper frame).
-        arm: a :class:`sa_qd_worker.sim.arm.JacoArm`; reset here for this scenario.
+        arm: a :class:`sa_qd_worker.sim.arm.JacoArm` (any robot); reset here for this scenario.
         rate_hz: control rate [Hz], > 0; dt = 1 / rate_hz.
         trace: keep a per-tick trace (positions, commands, beliefs).
         advance_rule: the simulated user's waypoint-advance rule, recorded in the result
@@ -308,18 +309,20 @@ class Episode:
         )
 
 
-_ARMS: dict[str, Any] = {}
+_ARMS: dict[tuple[str, RobotSpec], Any] = {}
 
 
-def shared_arm(sim: str = "kinematic") -> Any:
-    """One :class:`JacoArm` per simulation mode per process (a PyBullet connection each)."""
+def shared_arm(sim: str = "kinematic", robot: RobotSpec | str | None = None) -> Any:
+    """One :class:`JacoArm` per simulation mode and robot per process (a PyBullet connection
+    each); ``robot``: a spec or a name of :data:`~sa_qd_worker.sim.robots.ROBOTS` (default jaco2)."""
     if sim not in SIM_MODES:
         raise ValueError(f"sim: expected one of {', '.join(SIM_MODES)}, got {sim!r}")
-    if sim not in _ARMS:
+    spec = resolve_robot(robot)
+    if (sim, spec) not in _ARMS:
         from sa_qd_worker.sim.arm import JacoArm
 
-        _ARMS[sim] = JacoArm(mode=sim)
-    return _ARMS[sim]
+        _ARMS[(sim, spec)] = JacoArm(mode=sim, robot=spec)
+    return _ARMS[(sim, spec)]
 
 
 def _loop_floats(ep: Episode, human: Any, policy: Any) -> None:
@@ -346,12 +349,15 @@ def _loop_floats(ep: Episode, human: Any, policy: Any) -> None:
 
 def run_episode(scenario: Scenario, policy_name: str, *, sim: str = "kinematic",
                 rate_hz: float = DEFAULT_RATE_HZ, arm: Any = None, trace: bool = False,
-                human: Any = None, advance_rule: str = DEFAULT_ADVANCE_RULE) -> EpisodeResult:
+                human: Any = None, advance_rule: str = DEFAULT_ADVANCE_RULE,
+                robot: RobotSpec | str | None = None) -> EpisodeResult:
     """Run one episode in this process (the in-process transport).
 
     Args:
         scenario: the scenario. policy_name: see :data:`sa_qd_assist.policies.registry.POLICY_NAMES`.
         sim: 'kinematic' or 'dynamic' (ignored when ``arm`` is given).
+        robot: a :class:`~sa_qd_worker.sim.robots.RobotSpec` or a robot name (default jaco2;
+            ignored when ``arm`` is given).
         rate_hz: control rate [Hz]. arm: an existing arm to reuse. trace: keep a trace.
         human: an object with ``act(ee_pos) -> (6,)``; the simulated human by default.
         advance_rule: the simulated human's waypoint-advance rule (ignored when ``human``
@@ -360,7 +366,7 @@ def run_episode(scenario: Scenario, policy_name: str, *, sim: str = "kinematic",
     from sa_qd_worker.sim.human_model import SimulatedHuman
 
     policy = make_policy(policy_name)
-    ep = Episode(scenario, arm=arm if arm is not None else shared_arm(sim), rate_hz=rate_hz,
+    ep = Episode(scenario, arm=arm if arm is not None else shared_arm(sim, robot), rate_hz=rate_hz,
                  trace=trace, advance_rule=advance_rule)
     user = human if human is not None else SimulatedHuman(scenario, ep.scene, advance_rule=advance_rule)
     policy.reset(ep.scene)
@@ -383,17 +389,19 @@ def evaluate_scenario(scenario_dict: dict[str, Any], options: dict[str, Any] | N
 
     Options: ``policy`` (default 'ho'), ``sim`` ('kinematic'), ``rate_hz`` (default rate),
     ``advance_rule`` (the simulated user's, default 'reference'; see
-    :mod:`sa_qd_worker.sim.human_model`).
+    :mod:`sa_qd_worker.sim.human_model`), ``robot`` (a name of
+    :data:`~sa_qd_worker.sim.robots.ROBOTS`, default jaco2).
     Raises:
         ScenarioError / ValueError: bad scenario or options.
     """
     opts = dict(options or {})
-    unknown = set(opts) - {"policy", "sim", "rate_hz", "record", "advance_rule"}
+    unknown = set(opts) - {"policy", "sim", "rate_hz", "record", "advance_rule", "robot"}
     if unknown:
         raise ValueError(f"options: unknown key(s) {sorted(unknown)}; expected policy, sim, rate_hz, "
-                         "advance_rule")
+                         "advance_rule, robot")
     scenario = Scenario.from_dict(scenario_dict)
     rate = opts.get("rate_hz") or DEFAULT_RATE_HZ
     res = run_episode(scenario, opts.get("policy") or "ho", sim=opts.get("sim") or "kinematic",
-                      rate_hz=float(rate), advance_rule=opts.get("advance_rule") or DEFAULT_ADVANCE_RULE)
+                      rate_hz=float(rate), advance_rule=opts.get("advance_rule") or DEFAULT_ADVANCE_RULE,
+                      robot=resolve_robot(opts.get("robot") or None))
     return res.to_dict()

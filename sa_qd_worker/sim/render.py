@@ -21,8 +21,9 @@ import numpy as np
 import pybullet
 
 from sa_qd_assist.core import frame
-from sa_qd_worker.sim import arm_model, arm_scenery
+from sa_qd_worker.sim import arm_scenery
 from sa_qd_worker.sim.robot_description import visual_urdf
+from sa_qd_worker.sim.robots import RobotSpec, resolve_robot
 
 __all__ = ["VIDEO_FORMATS", "EpisodeRenderer", "VideoError", "write_video"]
 
@@ -44,17 +45,20 @@ class EpisodeRenderer:
         waypoints: (k, 3) the simulated user's waypoints [m] or None.
         human_goal: index of the user's goal (marked in the overlay) or None.
         width, height: image size [px].
+        robot: a :class:`~sa_qd_worker.sim.robots.RobotSpec` or a robot name (default jaco2).
     """
 
     def __init__(self, scene: Any, *, waypoints: Any = None, human_goal: int | None = None,
-                 width: int = 320, height: int = 240) -> None:
+                 width: int = 320, height: int = 240, robot: RobotSpec | str | None = None) -> None:
         self.scene, self.human_goal = scene, human_goal
         self.width, self.height = int(width), int(height)
         self._cid = cid = pybullet.connect(pybullet.DIRECT)
         with tempfile.TemporaryDirectory() as tmp:
             urdf = Path(tmp) / "arm.urdf"
-            urdf.write_text(visual_urdf(str(arm_model.ASSET_DIR.resolve()) + "/"))
-            self._robot = pybullet.loadURDF(str(urdf), useFixedBase=True, physicsClientId=cid)
+            spec = resolve_robot(robot)
+            urdf.write_text(visual_urdf(str(Path(spec.urdf).parent.resolve()) + "/", spec))
+            self._robot = pybullet.loadURDF(str(urdf), basePosition=spec.base_position, useFixedBase=True,
+                                            physicsClientId=cid)
         joints = {pybullet.getJointInfo(self._robot, j, physicsClientId=cid)[1].decode(): j
                   for j in range(pybullet.getNumJoints(self._robot, physicsClientId=cid))}
         self._joint_ids = joints
