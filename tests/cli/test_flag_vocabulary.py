@@ -19,7 +19,7 @@ SCENARIO = str(ROOT / "examples" / "scenarios" / "column.json")
 
 #: Destinations whose values are a fixed set, in whichever command they appear.
 ENUMERATED = {"policy", "policies", "sim", "modes", "transport", "algorithm", "algorithms", "space", "spaces",
-              "goals", "contract", "stepping", "nodes", "executor", "advance_rule", "what"}
+              "goals", "contract", "stepping", "nodes", "executor", "advance_rule", "what", "robot"}
 #: The old spellings, each of which must only be a deprecated alias now.
 OLD_SPELLINGS = {"--assist", "--prefix", "--no-bag", "--startup-timeout", "--ready-timeout", "--quiet", "--timeout"}
 
