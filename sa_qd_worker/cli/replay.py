@@ -150,11 +150,19 @@ def resimulate(msgs: list) -> dict[str, Any]:
     stored = cv.result_dict_from_msg(stored_msg)
     scenario = cv.scenario_dict_from_msg(scenarios[0])
     fresh = evaluate_scenario(scenario, {"policy": stored["policy"], "sim": stored["sim"],
-                                         "rate_hz": stored["rate_hz"]})
+                                         "rate_hz": stored["rate_hz"], "robot": _robot(msgs)})
     keys = [k for k in fresh if k not in ("wall_time",)]
     diff = {k: {"stored": stored.get(k), "resimulated": fresh[k]} for k in keys if stored.get(k) != fresh[k]}
     return {"identical": not diff, "differences": diff, "policy": stored["policy"],
             "assessment": fresh["assessment"], "outcome": fresh.get("outcome")}
+
+
+def _robot(msgs: list) -> str | None:
+    """The built-in robot the bag's ``joint_states`` name (None: the default, jaco2)."""
+    from sa_qd_worker.sim.robots import robot_for_joints
+
+    states = _only(msgs, "joint_states", "sensor_msgs/msg/JointState")
+    return robot_for_joints(states[0].name) if states else None
 
 
 def plot(msgs: list, out: str) -> None:
@@ -218,7 +226,7 @@ def video(msgs: list, out: str, *, fps: float, size: str) -> dict[str, Any]:
         picked = picked[-1:]
     frames = []
     with EpisodeRenderer(scene, waypoints=waypoints, human_goal=scenario.human_goal,
-                         width=width, height=height) as renderer:
+                         width=width, height=height, robot=_robot(msgs)) as renderer:
         bi, belief = 0, None
         for n, st in enumerate(picked):
             t = cv.stamp_ns(st)

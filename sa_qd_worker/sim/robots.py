@@ -37,9 +37,11 @@ Built-in robots:
 
 from __future__ import annotations
 
+import functools
 import math
 import re
-from collections.abc import Mapping
+import xml.etree.ElementTree as ET
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -47,7 +49,7 @@ from typing import Any
 import pybullet_data
 
 __all__ = ["DEFAULT_ROBOT", "JACO2", "MAX_URDF_BYTES", "PANDA", "ROBOTS", "ROBOT_NAMES", "RobotSpec", "resolve_robot",
-           "robot_spec_from_table"]
+           "robot_for_joints", "robot_spec_from_table"]
 
 #: Speed limit [rad/s] of an arm joint whose URDF gives none and whose spec gives none.
 FALLBACK_VELOCITY_LIMIT: float = 1.0
@@ -125,6 +127,20 @@ def resolve_robot(robot: RobotSpec | str | None) -> RobotSpec:
     if isinstance(robot, str) and robot in ROBOTS:
         return ROBOTS[robot]
     raise ValueError(f"robot: expected one of {', '.join(ROBOT_NAMES)}, got {robot!r}")
+
+
+@functools.cache
+def _urdf_joint_names(urdf: str) -> frozenset[str]:
+    return frozenset(j.get("name", "") for j in ET.parse(urdf).getroot().iter("joint"))
+
+
+def robot_for_joints(names: Iterable[str]) -> str | None:
+    """The built-in robot (a name of :data:`ROBOTS`) whose URDF has every joint in ``names``
+    (recorded ``joint_states`` names), or None (no names, or no such robot)."""
+    wanted = set(names)
+    if not wanted:
+        return None
+    return next((name for name, spec in ROBOTS.items() if wanted <= _urdf_joint_names(spec.urdf)), None)
 
 
 def _numbers(key: str, value: Any, lo_len: int, hi_len: int, bound: float) -> tuple[float, ...]:

@@ -4,13 +4,16 @@ over real ROS nodes on the Franka Panda give the in-process results bit for bit,
 
 from __future__ import annotations
 
+import json
+import subprocess
+import sys
 import xml.etree.ElementTree as ET
 from collections import defaultdict
 from pathlib import Path
 
 import pytest
 
-from tests.ros.conftest import SCENARIOS
+from tests.ros.conftest import ROOT, SCENARIOS
 
 pytestmark = pytest.mark.ros
 
@@ -70,3 +73,12 @@ def test_panda_worker_matches_in_process_and_its_bag_names_the_panda(start_worke
             links = {link.get("name") for link in root.iter("link")}
             assert links == {f"panda_link{i}" for i in range(9)} | {"panda_hand", "panda_leftfinger",
                                                                     "panda_rightfinger", "panda_grasptarget"}
+    # sa-qd replay re-simulates the bag on the robot its joint_states name, and draws it
+    png = path.parent / "last.png"
+    out = subprocess.run([sys.executable, "-m", "sa_qd_master.cli.main", "replay", str(path), "--resimulate",
+                          "--video", str(png), "--size", "160x120"], capture_output=True, text=True, timeout=180,
+                         cwd=str(ROOT))
+    assert out.returncode == 0, out.stderr
+    report = json.loads(out.stdout.strip().splitlines()[-1])
+    assert report["resimulate"]["identical"] is True and report["resimulate"]["outcome"] == "reached"
+    assert png.stat().st_size > 1000

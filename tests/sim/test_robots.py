@@ -228,3 +228,26 @@ def test_panda_dynamic_and_obstacle(policy):
     assert res.outcome == "reached" and res.sim == "dynamic"
     res = run_episode(Scenario.from_dict(SCENARIOS["obstacle"]), policy, robot="panda")
     assert res.outcome == "reached" and not res.collided
+
+
+def test_robot_for_joints_names_the_recorded_robot():
+    from sa_qd_worker.sim.robots import robot_for_joints
+
+    assert robot_for_joints(PANDA_JOINTS) == "panda" and robot_for_joints(JOINT_NAMES) == "jaco2"
+    assert robot_for_joints([]) is None and robot_for_joints(["elbow"]) is None
+
+
+def test_renderer_draws_the_panda_at_recorded_joints(panda):
+    """Replay's video: the Panda renderer moves with panda_joint* angles (the JACO2's ignores them)."""
+    from sa_qd_assist.core.scenario import build_scene
+    from sa_qd_worker.sim.render import EpisodeRenderer
+
+    scene = build_scene(Scenario.from_dict(SCENARIOS["two_goals"]))
+    start = dict(zip(PANDA_JOINTS, panda.start_joint_positions.tolist(), strict=True))
+    moved = {**start, "panda_joint1": start["panda_joint1"] + 0.5}
+    with EpisodeRenderer(scene, robot="panda", width=96, height=72) as r:
+        a, b = r.render(start), r.render(moved)
+    with EpisodeRenderer(scene, width=96, height=72) as r:
+        c, d = r.render(start), r.render(moved)
+    assert np.asarray(a).shape == (72, 96, 3) and not np.array_equal(np.asarray(a), np.asarray(b))
+    assert np.array_equal(np.asarray(c), np.asarray(d))
