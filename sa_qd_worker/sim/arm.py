@@ -2,8 +2,8 @@
 (j2s6s200, the default) or another :class:`~.robots.RobotSpec` (the Franka Panda, 7 joints).
 
 World (one ``pybullet.DIRECT`` connection per :class:`JacoArm`; PyBullet world = the robot
-**base frame** of :mod:`sa_qd_assist.core.frame`): the robot (:mod:`.arm_model`) at the origin
-on a table, a pool of 3 bottles on the goal positions and a probe sphere at the obstacle's
+**base frame** of :mod:`sa_qd_assist.core.frame`): the robot (:mod:`.arm_model`) at its base
+position (JACO2: the origin) on a table, a pool of 3 bottles on the goal positions and a probe sphere at the obstacle's
 centre, all scenery that never collides (:mod:`.arm_scenery`). The arm has no
 self-collision. With nothing colliding, the kinematic and dynamic modes move the arm the same
 way. End effector = the spec's ``ee_link`` (JACO2: ``j2s6s200_grasp_point``); joints off the
@@ -40,6 +40,7 @@ poses within a process, across processes, and after any other episodes.
 
 from __future__ import annotations
 
+import functools
 import math
 from types import TracebackType
 from typing import Any
@@ -175,7 +176,7 @@ class JacoArm:
         self._upper_l = self._upper.tolist()
         self._inv_vlim = (1.0 / self._vlim).tolist()
         self._damping = (DLS_DAMPING * DLS_DAMPING) * np.eye(6)
-        self._zeros6 = [0.0] * n  # (n,): named for the JACO2's 6
+        self._zeros_n = [0.0] * n
         self._last_dt: Any = None  # the control period last checked by step() [s], and its substeps
         self._n_sub = 0
         # Default PyBullet velocity motors off in both modes; dynamic mode sets its own.
@@ -188,11 +189,13 @@ class JacoArm:
             physicsClientId=cid,
         )
         hold_joints(cid, model, motors=self._mode == "dynamic")
+        if model.dof_columns is not None:  # held joints among the movable ones (Panda fingers)
+            self._jacobian = functools.partial(held_jacobian, cid, model)  # type: ignore[method-assign]
 
         self._scenery = Scenery(cid)
 
         self._q_start = self._solve_start_pose()
-        self._set_joint_state(self._q_start.tolist(), self._zeros6)
+        self._set_joint_state(self._q_start.tolist(), self._zeros_n)
         if self._mode == "dynamic":
             self._set_motors(np.zeros(n))
         self._saved_state = pybullet.saveState(physicsClientId=cid)
@@ -239,16 +242,14 @@ class JacoArm:
 
     def _jacobian(self, q: list[float]) -> np.ndarray:
         """(6, n) geometric Jacobian [linear; angular] of the grasp point at ``q`` (n Python
-        floats [rad]), base frame."""
-        if self._model.dof_columns is not None:  # held joints among the movable ones (Panda fingers)
-            return held_jacobian(self._cid, self._model, q)
+        floats [rad]), base frame (a robot with held joints: :func:`.arm_model.held_jacobian`)."""
         lin, ang = pybullet.calculateJacobian(
             self._robot,
             self._ee_link,
             (0.0, 0.0, 0.0),
             q,
-            self._zeros6,
-            self._zeros6,
+            self._zeros_n,
+            self._zeros_n,
             physicsClientId=self._cid,
         )
         return np.array([*lin[0], *lin[1], *lin[2], *ang[0], *ang[1], *ang[2]]).reshape(6, -1)
@@ -264,9 +265,9 @@ class JacoArm:
         """Back to the saved start state; reference = start pose."""
         pybullet.restoreState(stateId=self._saved_state, physicsClientId=self._cid)
         if self._mode == "dynamic":
-            self._set_motors(self._zeros6)
+            self._set_motors(self._zeros_n)
         self._q = self._q_start.tolist()
-        self._qd = list(self._zeros6)
+        self._qd = list(self._zeros_n)
         self._update_pose()
         self._p_ref = self._pos
         self._q_ref = self._quat
