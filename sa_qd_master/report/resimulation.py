@@ -72,7 +72,8 @@ class Replay:
 
 
 class Replayer:
-    """Re-runs logged scenarios in this process with a trace (cached)."""
+    """Re-runs logged scenarios in this process with a trace (cached), with the run's
+    policy (unless told another), sim mode, rate and simulated user's advance rule."""
 
     def __init__(self) -> None:
         self._cache: dict[tuple[str, int, str, str], Replay] = {}
@@ -89,7 +90,7 @@ class Replayer:
         key = (str(run.path), int(eval_id), policy, json.dumps(scen.to_dict(), sort_keys=True))
         if key not in self._cache:
             res = run_episode(scen, policy, sim=run.config.sim, rate_hz=run.config.rate_hz or DEFAULT_RATE_HZ,
-                              trace=True)
+                              trace=True, advance_rule=run.config.advance_rule)
             self.count += 1
             logged = None if (modified or policy != run.config.policy) else rec.assessment
             self._cache[key] = Replay(run, int(eval_id), policy, scen, res, logged)

@@ -141,9 +141,9 @@ def _replay_block(ctx: ReportContext, tag: str, title: str, rule: str, runs: Seq
 def section_replays(ctx: ReportContext) -> None:
     d = ctx.doc
     d("Elites picked from the archives by the rules below (not by hand), re-run in-process with "
-      "`run_episode(trace=True)` under the run's policy, simulation mode and control rate, and drawn with "
-      "`plot_episode` (left: top view with the human's waypoints and the end-effector path; right: the belief "
-      f"over time). Each rule re-runs at most {MAX_REPLAY_TRIES} candidates.", "")
+      "`run_episode(trace=True)` under the run's policy, simulation mode, control rate and simulated user's "
+      "advance rule, and drawn with `plot_episode` (left: top view with the human's waypoints and the "
+      f"end-effector path; right: the belief over time). Each rule re-runs at most {MAX_REPLAY_TRIES} candidates.", "")
     if not ctx.do_replays:
         d("Re-runs disabled (--no-replays).", "")
         return
