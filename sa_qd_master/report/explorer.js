@@ -29,13 +29,17 @@
   };
   const sameGrid = RUNS.every((r) => r.space.name === RUNS[0].space.name &&
                                     cellKey(r.dims) === cellKey(RUNS[0].dims));
-  for (const r of RUNS) {
-    for (const e of r.elites) {
-      if (!e.trace) continue;
-      e.trace.t = undelta(e.trace.t, 1);
-      e.trace.ee = undelta(e.trace.ee, 2);
-      if (e.trace.belief) e.trace.belief = undelta(e.trace.belief, e.scenario.goals.length);
+  // an elite's trace with its rows as values (decoded when its panel is first drawn, not at load)
+  const decoded = new WeakSet();
+  function traceOf(e) {
+    const tr = e.trace;
+    if (tr && !decoded.has(tr)) {
+      tr.t = undelta(tr.t, 1);
+      tr.ee = undelta(tr.ee, 2);
+      if (tr.belief) tr.belief = undelta(tr.belief, e.scenario.goals.length);
+      decoded.add(tr);
     }
+    return tr;
   }
   for (const r of RUNS) {
     r.byCell = new Map();
@@ -247,7 +251,7 @@
     return lines.join("\n");
   }
   function pathPlot(div, r, e) {
-    const tr = e.trace, sc = e.scenario;
+    const tr = traceOf(e), sc = e.scenario;
     const shapes = [{type: "rect", x0: 0, x1: 0.25, y0: 0, y1: 0.2, line: {dash: "dot", color: "#999"}}];
     const traces = [];
     sc.goals.forEach((g, i) => {
@@ -285,7 +289,7 @@
       legend: {orientation: "h", y: -0.25}}, {displaylogo: false, displayModeBar: false});
   }
   function beliefPlot(div, r, e) {
-    const tr = e.trace, n = e.scenario.goals.length;
+    const tr = traceOf(e), n = e.scenario.goals.length;
     const t = tr.t.map((ms) => ms / 1000);
     const traces = [];
     for (let g = 0; g < n; g++) {
@@ -395,6 +399,25 @@
     const gd = plots[ri];
     return gd.data[0].customdata.flat().filter((i) => i >= 0).map((i) => RUNS[ri].elites[i]);
   }
+  // The curves are drawn once the archives are on screen and the curves' place comes into
+  // view, in a task of their own: the first open pays for the archives only.
+  function curvesWhenSeen() {
+    const box = $("curves");
+    const draw = () => {
+      if (box.dataset.drawn) return;
+      curves();
+      box.dataset.drawn = "1";
+      timings.curves_drawn = performance.now();
+    };
+    const later = () => requestAnimationFrame(() => setTimeout(draw, 0));  // after the next frame
+    if (!("IntersectionObserver" in window)) { later(); return; }
+    const seen = new IntersectionObserver((entries) => {
+      if (!entries.some((en) => en.isIntersecting)) return;
+      seen.disconnect();
+      later();
+    }, {rootMargin: "200px"});
+    seen.observe(box);
+  }
   window.saqdExplorer = {state, runs: RUNS, select, drawAll, timings, cellCentre, marks, shown};
   drawAll().then(() => {
     plots.forEach((div, ri) => {
@@ -404,6 +427,6 @@
         select(RUNS[ri].elites[p.customdata].cell);
       });
     });
-    curves();
+    curvesWhenSeen();
   });
 })();

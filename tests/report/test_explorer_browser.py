@@ -197,6 +197,22 @@ def test_side_by_side_highlights_the_same_cell_in_both(pages, browser):
     assert _errors(browser) == []
 
 
+def test_curves_are_drawn_once_in_view(pages, browser):
+    """The QD-score and coverage curves (drawn after the archives, once their place is in
+    view): one line per run, one point per progress row."""
+    from selenium.webdriver.support.ui import WebDriverWait
+
+    _, two, runs = pages
+    _open(browser, two)
+    browser.execute_script("document.getElementById('curves').scrollIntoView()")
+    WebDriverWait(browser, 20).until(
+        lambda d: d.execute_script("return document.getElementById('curves').dataset.drawn === '1'"))
+    for div in ("qd-curve", "coverage-curve"):
+        points = browser.execute_script(f"return document.getElementById('{div}').data.map((t) => t.x.length)")
+        assert points == [len(r["curves"]["evaluations"]) for r in runs] and all(points)
+    assert _errors(browser) == []
+
+
 def test_collision_layers_of_the_committed_obstacle_summaries(browser, tmp_path):
     """The obstacle study's third axis: the layer selector shows each layer's elites only
     (pages from the committed summaries, without re-running: seconds)."""
