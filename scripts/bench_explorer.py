@@ -1,13 +1,18 @@
 #!/usr/bin/env python3
-"""Page size, load time and click time of an ``sa-qd explore`` page in headless Chromium.
+"""Page size, first-open, later-open and click times of ``sa-qd explore`` pages in headless Chromium.
 
     .venv/bin/sa-qd explore RUN [RUN ...] --out x/
-    .venv/bin/python scripts/bench_explorer.py x/explore.html [--repeat 5] [--screenshots docs/results/figures]
+    .venv/bin/python scripts/bench_explorer.py x/explore.html [y/explore.html ...] [--cold 3] [--repeat 3]
+        [--screenshots docs/results/figures]
 
-Load: the browser's navigation start to the page's ready flag (every archive drawn), for the
-first load in a fresh browser and for the later ones (median, max). Click: a real click (selenium ActionChains)
-on an elite's cell until its panel is in the page and its path plot drawn. Prints the
-figures over ``--repeat`` runs. ``--screenshots DIR`` also saves one PNG per view
+Open: the browser's navigation start to the first frame after the page's ready flag (every
+archive drawn) has been produced and the page's thread takes the next task: what a person sees
+and when the page takes a click. "First" is the page's first open in a fresh browser (nothing
+of plotly.js compiled yet), ``--cold`` times in as many fresh browsers; "later" are the
+``--repeat`` opens after it in the same browser (its in-memory code cache holds plotly.js).
+Click: a real click (selenium ActionChains) on an elite's cell until its panel is in the page
+and its path plot drawn. Several pages are measured side by side: each round opens every page
+in turn, each in a fresh browser. ``--screenshots DIR`` (first page) also saves one PNG per view
 (archives, elite panel, third-axis layer, outcome filter, difference view, curves) as explorer_*.png.
 Needs Debian's chromium and chromium-driver and selenium (the dev extra).
 """
@@ -15,6 +20,7 @@ Needs Debian's chromium and chromium-driver and selenium (the dev extra).
 from __future__ import annotations
 
 import argparse
+import os
 import shutil
 import statistics
 import sys
@@ -38,15 +44,30 @@ def chromium(width: int = 1500, height: int = 1000):
     return webdriver.Chrome(service=Service(driver), options=opts)
 
 
-def load(d, page: Path) -> float:
-    """Seconds from navigation start to every archive drawn."""
+#: Run before any script of a page: once the page sets its ready flag, note the time of the
+#: first frame after it (requestAnimationFrame, then the next task).
+_SHOWN = """new MutationObserver((ms, mo) => {
+  if (!document.body || document.body.dataset.ready !== '1') return;
+  mo.disconnect();
+  requestAnimationFrame(() => setTimeout(() => { window.__benchShown = performance.now(); }, 0));
+}).observe(document, {subtree: true, attributes: true, attributeFilter: ['data-ready']});"""
+
+
+def watch_ready(d) -> None:
+    """Install :data:`_SHOWN` in every page this browser opens from now on."""
+    d.execute_cdp_cmd("Page.addScriptToEvaluateOnNewDocument", {"source": _SHOWN})
+
+
+def load(d, page: Path) -> tuple[float, dict]:
+    """(seconds from navigation start to the archives shown, the page's own timings [ms])."""
     from selenium.webdriver.support.ui import WebDriverWait
 
     d.get("about:blank")
     d.get(page.resolve().as_uri())
-    WebDriverWait(d, 60, poll_frequency=0.01).until(
-        lambda x: x.execute_script("return document.body.dataset.ready === '1'"))
-    return d.execute_script("return (performance.now()) / 1000")
+    shown = WebDriverWait(d, 120, poll_frequency=0.01).until(
+        lambda x: x.execute_script("return window.__benchShown"))
+    timings = d.execute_script("return Object.assign({}, (window.saqdExplorer || {}).timings)")
+    return shown / 1000, timings
 
 
 def click(d, run_index: int = 0) -> tuple[float, int]:
@@ -112,43 +133,78 @@ def screenshots(d, page: Path, out: Path) -> list[Path]:
         Select(d.find_element("id", "view-select")).select_by_value("difference")
         shot("difference", "archives")
         Select(d.find_element("id", "view-select")).select_by_value("archives")
+    from selenium.webdriver.support.ui import WebDriverWait
+
+    d.execute_script("document.getElementById('curves').scrollIntoView()")  # drawn once in view
+    WebDriverWait(d, 30).until(lambda x: x.execute_script(
+        "const c = document.getElementById('coverage-curve'); return !!(c && c.data);"))
     shot("curves", "curves")
     return shots
 
 
-def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("page", type=Path)
-    ap.add_argument("--repeat", type=int, default=5)
-    ap.add_argument("--screenshots", type=Path, default=None, metavar="DIR")
-    args = ap.parse_args()
-    if not args.page.is_file():
-        sys.exit(f"bench_explorer: {args.page}: no such file")
-    if not 1 <= args.repeat <= 100:
-        sys.exit("bench_explorer: --repeat: expected 1..100")
+def _spread(xs: list[float]) -> str:
+    return (f"min {min(xs):.3f} s, median {statistics.median(xs):.3f} s, max {max(xs):.3f} s over {len(xs)}"
+            if xs else "none")
+
+
+def measure(page: Path, repeat: int) -> dict:
+    """One fresh browser: the first open, then ``repeat`` later opens, each with a click."""
     d = chromium()
     try:
-        loads, clicks = [], []
-        for _ in range(args.repeat):
-            loads.append(load(d, args.page))
-            clicks.append(click(d)[0])
-        errors = [e for e in d.get_log("browser") if e["level"] in ("SEVERE", "ERROR")]
-        elites = d.execute_script("return window.saqdExplorer.runs.map((r) => r.elites.length)")
-        size = args.page.stat().st_size
-        lib = len(__import__("plotly.offline", fromlist=["get_plotlyjs"]).get_plotlyjs().encode())
-        print(f"page: {args.page} {size / 1e6:.2f} MB ({(size - lib) / 1e6:.2f} MB beyond plotly.js "
-              f"{lib / 1e6:.2f} MB); elites per run {elites}")
-        warm = loads[1:] or loads
-        print(f"load (navigation start -> archives drawn): first (fresh browser) {loads[0]:.3f} s; "
-              f"then median {statistics.median(warm):.3f} s, max {max(warm):.3f} s over {len(warm)}")
-        print(f"click (mark -> panel with path drawn): median {statistics.median(clicks):.3f} s, "
-              f"max {max(clicks):.3f} s over {len(clicks)}")
-        print(f"console errors: {len(errors)}")
-        if args.screenshots:
-            for p in screenshots(d, args.page, args.screenshots):
-                print(f"screenshot: {p}")
+        watch_ready(d)
+        first, timings = load(d, page)
+        out = {"first": first, "timings": timings, "later": [], "clicks": [], "curves": []}
+        for _ in range(repeat):
+            out["later"].append(load(d, page)[0])
+            out["clicks"].append(click(d)[0])
+        out["errors"] = [e for e in d.get_log("browser") if e["level"] in ("SEVERE", "ERROR")]
+        out["elites"] = d.execute_script("return window.saqdExplorer.runs.map((r) => r.elites.length)")
+        return out
     finally:
         d.quit()
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[1])
+    ap.add_argument("pages", type=Path, nargs="+", metavar="PAGE")
+    ap.add_argument("--cold", type=int, default=3, help="fresh browsers per page (default 3)")
+    ap.add_argument("--repeat", type=int, default=3, help="later opens (and clicks) per browser (default 3)")
+    ap.add_argument("--screenshots", type=Path, default=None, metavar="DIR")
+    args = ap.parse_args()
+    for p in args.pages:
+        if not p.is_file():
+            sys.exit(f"bench_explorer: {p}: no such file")
+    if not 1 <= args.cold <= 50:
+        sys.exit("bench_explorer: --cold: expected 1..50")
+    if not 1 <= args.repeat <= 100:
+        sys.exit("bench_explorer: --repeat: expected 1..100")
+    lib = len(__import__("plotly.offline", fromlist=["get_plotlyjs"]).get_plotlyjs().encode())
+    results: dict[Path, list[dict]] = {p: [] for p in args.pages}
+    for _ in range(args.cold):  # the pages side by side: every round opens each in turn
+        for p in args.pages:
+            results[p].append(measure(p, args.repeat))
+    print(f"load average at the end: {os.getloadavg()[0]:.1f} ({os.cpu_count()} cores)")
+    def page_s(rs: list[dict], key: str) -> list[float]:
+        return [r["timings"][key] / 1000 for r in rs if key in r["timings"]]
+
+    for p, rs in results.items():
+        size = p.stat().st_size
+        print(f"page: {p} {size / 1e6:.2f} MB ({(size - lib) / 1e6:.2f} MB beyond plotly.js "
+              f"{lib / 1e6:.2f} MB); elites per run {rs[0]['elites']}")
+        print(f"  first open (fresh browser; navigation start -> archives shown): {_spread([r['first'] for r in rs])}")
+        print(f"    of which plotly.js and the page parsed: {_spread(page_s(rs, 'script_start'))}; "
+              f"archives drawn at {_spread(page_s(rs, 'archives_drawn'))}")
+        print(f"  later opens (same browser): {_spread([x for r in rs for x in r['later']])}")
+        print(f"  click (mark -> panel with path drawn): {_spread([x for r in rs for x in r['clicks']])}")
+        print(f"  console errors: {sum(len(r['errors']) for r in rs)}")
+    if args.screenshots:
+        d = chromium()
+        try:
+            watch_ready(d)
+            for shot in screenshots(d, args.pages[0], args.screenshots):
+                print(f"screenshot: {shot}")
+        finally:
+            d.quit()
     return 0
 
 
