@@ -7,7 +7,7 @@ unchanged on ``cmd_vel``.
 
 ``--stamped``: TwistStamped commands stamped with the node's clock (plus ``--stamp-offset-ms``);
 ``--sleep-ms``: sleep that long in every timer callback (a slow node); ``--exit-after N``:
-shut down after its N-th command (a node that ends or raises: it leaves the graph). It prints ``goals <n>
+shut down once its N-th command is acknowledged (a node that ends or raises: it leaves the graph). It prints ``goals <n>
 grasp_poses <m>`` for every ``goals`` / ``grasp_poses`` pair it has, counting poses as a node
 that takes the docs at their word would.
 """
@@ -20,6 +20,7 @@ import time
 
 import rclpy
 from geometry_msgs.msg import PoseArray, Twist, TwistStamped
+from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
@@ -65,7 +66,11 @@ def main() -> None:
             cmd.publish(user["msg"])
         sent[0] += 1
         if a.exit_after and sent[0] >= a.exit_after:
-            print(f"exiting after {sent[0]} commands", flush=True)
+            # A node that ends after its N-th command has sent it: leaving the graph at once can
+            # take the last sample with it (the worker's reader drops what arrives after the
+            # writer is gone), so wait until the worker has acknowledged it (reliable QoS).
+            acked = cmd.wait_for_all_acked(Duration(seconds=5))
+            print(f"exiting after {sent[0]} commands (all acknowledged: {acked})", flush=True)
             rclpy.try_shutdown()  # leaves the graph, as a node that ends (or raises) does
 
     node.create_timer(1.0 / a.rate, tick)
