@@ -1,5 +1,9 @@
 """Kinova JACO2 6-DOF arm (j2s6s200) in PyBullet, driven by Cartesian velocity commands.
 
+(Just over 500 lines on purpose: one class, whose two stepping modes and per-tick entries
+share its state; the model, the scenery, the start pose and the quaternion math are
+modules of their own.)
+
 World (one ``pybullet.DIRECT`` connection per :class:`JacoArm`; PyBullet world = the robot
 **base frame** of :mod:`sa_qd_assist.core.frame`): the robot (:mod:`.arm_model`) at the origin
 on a table, a pool of 3 bottles on the goal positions and a probe sphere at the obstacle's
@@ -21,7 +25,7 @@ reference never leads the arm by more than ``MAX_POSITION_ERROR`` / ``MAX_ORIENT
 * ``mode="kinematic"``: ``q += qdot dt`` once per control tick (exact for a held ``qdot``,
   so physics substeps would change nothing; revolute joints clamped to their limits) and
   ``resetJointStatesMultiDof``; no ``stepSimulation``. Re-evaluating the Jacobian at every
-  240 Hz substep instead was measured (scripts/bench_arm.py) to cut the max tracking error
+  240 Hz substep instead was measured (scripts/benchmarks/bench_arm.py) to cut the max tracking error
   only from 0.026 to 0.018 mm (40 Hz control) at 6x the cost, so it is not done.
 * ``mode="dynamic"``: gravity on, ``VELOCITY_CONTROL`` motors with the URDF efforts
   (40, 80, 40, 20, 20, 20 N m) as maximum forces, ``round(dt * physics_hz)``
@@ -105,8 +109,11 @@ class JacoArm:
             ``"dynamic"`` (velocity motors, gravity, ``stepSimulation``).
         physics_hz: physics rate [Hz] (dynamic mode: ``round(dt * physics_hz)`` substeps
             per control period), >= 1.
+        start_position: (3,) [m, base frame] where the grasp point starts; default
+            ``frame.start_position()`` (an experiment elsewhere passes its own, e.g. the
+            3-D replica study).
     Raises:
-        ValueError: unknown ``mode`` or bad ``physics_hz``.
+        ValueError: unknown ``mode``, bad ``physics_hz`` or ``start_position``.
         RuntimeError: the start pose could not be solved.
 
     Usage::
@@ -117,7 +124,8 @@ class JacoArm:
             pos, quat = arm.ee_pose()
     """
 
-    def __init__(self, *, mode: str = "kinematic", physics_hz: int = 240) -> None:
+    def __init__(self, *, mode: str = "kinematic", physics_hz: int = 240,
+                 start_position: np.ndarray | None = None) -> None:
         if mode not in MODES:
             raise ValueError(f"mode: expected one of {', '.join(MODES)}, got {mode!r}")
         if (
@@ -126,6 +134,11 @@ class JacoArm:
             or physics_hz < 1
         ):
             raise ValueError(f"physics_hz: expected an int >= 1, got {physics_hz!r}")
+        if start_position is not None:
+            start_position = np.array(start_position, dtype=np.float64)
+            if start_position.shape != (3,) or not np.all(np.isfinite(start_position)):
+                raise ValueError(f"start_position: expected 3 finite values [m], got {start_position.tolist()}")
+        self._start_position = start_position
         self._mode = mode
         self._physics_hz = int(physics_hz)
         self._cid: int | None = None
@@ -188,7 +201,7 @@ class JacoArm:
     def _solve_start_pose(self) -> np.ndarray:
         """Joint angles (6,) [rad] putting the grasp point at the start pose (see :mod:`.start_pose`)."""
         return solve_start_pose(self._set_joint_state, self._ee_link_pose, self._jacobian,
-                                self._limited, self._lower, self._upper)
+                                self._limited, self._lower, self._upper, start_position=self._start_position)
 
     # ------------------------------------------------------------------ low level
     # Per-tick state is kept in Python floats (lists/tuples): on 3- and 6-vectors that is

@@ -148,17 +148,19 @@ class Episode:
         trace: keep a per-tick trace (positions, commands, beliefs).
         advance_rule: the simulated user's waypoint-advance rule, recorded in the result
             (the caller builds the user with it; :data:`human_model.ADVANCE_RULES`).
+        scene: the base-frame scene; default ``build_scene(scenario)`` (an experiment may
+            pass its own, e.g. the 3-D replica study's raised obstacle).
     """
 
     def __init__(self, scenario: Scenario, *, arm: Any, rate_hz: float = DEFAULT_RATE_HZ,
-                 trace: bool = False, advance_rule: str = DEFAULT_ADVANCE_RULE) -> None:
+                 trace: bool = False, advance_rule: str = DEFAULT_ADVANCE_RULE, scene: Scene | None = None) -> None:
         if advance_rule not in ADVANCE_RULES:
             raise ValueError(f"advance_rule: expected one of {', '.join(ADVANCE_RULES)}, got {advance_rule!r}")
         self.advance_rule = advance_rule
         if not (isinstance(rate_hz, (int, float)) and math.isfinite(rate_hz) and 1.0 <= rate_hz <= 1000.0):
             raise ValueError(f"rate_hz: expected a number in [1, 1000] Hz, got {rate_hz!r}")
         self.scenario = scenario
-        self.scene = build_scene(scenario)
+        self.scene = build_scene(scenario) if scene is None else scene
         self.arm = arm
         self.rate_hz = float(rate_hz)
         self.dt = 1.0 / self.rate_hz
@@ -346,7 +348,8 @@ def _loop_floats(ep: Episode, human: Any, policy: Any) -> None:
 
 def run_episode(scenario: Scenario, policy_name: str, *, sim: str = "kinematic",
                 rate_hz: float = DEFAULT_RATE_HZ, arm: Any = None, trace: bool = False,
-                human: Any = None, advance_rule: str = DEFAULT_ADVANCE_RULE) -> EpisodeResult:
+                human: Any = None, advance_rule: str = DEFAULT_ADVANCE_RULE, scene: Scene | None = None,
+                start: np.ndarray | None = None) -> EpisodeResult:
     """Run one episode in this process (the in-process transport).
 
     Args:
@@ -356,13 +359,21 @@ def run_episode(scenario: Scenario, policy_name: str, *, sim: str = "kinematic",
         human: an object with ``act(ee_pos) -> (6,)``; the simulated human by default.
         advance_rule: the simulated human's waypoint-advance rule (ignored when ``human``
             is given, except that it is recorded in the result).
+        scene: the base-frame scene (default ``build_scene(scenario)``, see :class:`Episode`).
+        start: (3,) [m, base frame] where the simulated human's path starts (default
+            ``frame.start_position()``); ``arm`` must start there too
+            (``JacoArm(start_position=start)``), so it is refused without one.
+    Raises:
+        ValueError: ``start`` without ``arm``, or a bad option.
     """
     from sa_qd_worker.sim.human_model import SimulatedHuman
 
+    if start is not None and arm is None:
+        raise ValueError("start: expected an arm built at that start (JacoArm(start_position=...)), got arm=None")
     policy = make_policy(policy_name)
     ep = Episode(scenario, arm=arm if arm is not None else shared_arm(sim), rate_hz=rate_hz,
-                 trace=trace, advance_rule=advance_rule)
-    user = human if human is not None else SimulatedHuman(scenario, ep.scene, advance_rule=advance_rule)
+                 trace=trace, advance_rule=advance_rule, scene=scene)
+    user = human if human is not None else SimulatedHuman(scenario, ep.scene, advance_rule=advance_rule, start=start)
     policy.reset(ep.scene)
     if human is None and not trace and hasattr(ep.arm, "step_floats"):
         _loop_floats(ep, user, policy)

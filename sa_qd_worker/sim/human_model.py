@@ -30,7 +30,7 @@ reached once the end effector is within :data:`ADVANCE_RADIUS` (2 cm) of it hori
 reference: its user creeps up to each waypoint when nothing pushes the end effector past it
 in depth (the proportional command decays as ``exp(-2 t)`` and it waits for 0.5 mm), so under
 direct teleoperation, e.g. blending below confidence 0.4, it times out on its own: measured
-(``scripts/outcome_classes.py``, 300 random 2-goal scenarios, seed 0) ``blend-timid`` reaches
+(``scripts/studies/outcome_classes.py``, 300 random 2-goal scenarios, seed 0) ``blend-timid`` reaches
 79 / times out without a wrong-goal belief 122 (23 of them stalls) with ``"reference"``,
 298 / 1 with ``"reference-near"``; with ``ho`` 235 / 0 and 264 / 0, and no deadlock with
 either (the old ``"proximity"`` rule: 42; docs/results.md has every row). The authors'
@@ -59,7 +59,7 @@ command the current intermediate waypoint ``w_i`` is passed when
   end effector has crossed the line through ``w_i`` perpendicular to that segment.
   A zero-length segment has no direction; then only the 2 cm rule applies.
 
-  Measured (``scripts/outcome_classes.py``, random 2-goal scenarios, ``ho``): this rule
+  Measured (``scripts/studies/outcome_classes.py``, random 2-goal scenarios, ``ho``): this rule
   produces ``timeout-deadlock`` episodes that the reference rule does not produce on the
   same scenarios, so those time-outs are the simulated user's, not the assistance's
   (docs/results.md).
@@ -137,13 +137,15 @@ class SimulatedHuman:
         scenario: gives the human goal index and the 5 disturbances [m].
         scene: base-frame scene built from ``scenario`` (goal targets, obstacle).
         advance_rule: one of :data:`ADVANCE_RULES` (default ``"reference-near"``).
+        start: (3,) [m, base frame] where the user's path starts (the arm's start);
+            default ``frame.start_position()``.
     Raises:
         ValueError: the scene's number of goals differs from the scenario's, or an
             unknown ``advance_rule``.
     """
 
     def __init__(self, scenario: Scenario, scene: Scene, *,
-                 advance_rule: str = DEFAULT_ADVANCE_RULE) -> None:
+                 advance_rule: str = DEFAULT_ADVANCE_RULE, start: np.ndarray | None = None) -> None:
         if advance_rule not in ADVANCE_RULES:
             raise ValueError(f"advance_rule: expected one of {', '.join(ADVANCE_RULES)}, "
                              f"got {advance_rule!r}")
@@ -156,7 +158,9 @@ class SimulatedHuman:
             raise ValueError(
                 f"scene: expected {scenario.n_goals} goals (the scenario's), got {scene.n_goals}"
             )
-        start = frame.start_position()
+        start = frame.start_position() if start is None else np.array(start, dtype=np.float64)
+        if start.shape != (3,) or not np.all(np.isfinite(start)):
+            raise ValueError(f"start: expected 3 finite values [m], got {start.tolist()}")
         target = select_target(start, scene, scenario.human_goal)
         fractions = np.arange(N_INTERMEDIATE + 2) / (N_INTERMEDIATE + 1)  # 0, 1/6, ..., 1
         if scene.obstacle_center is None:

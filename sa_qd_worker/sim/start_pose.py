@@ -22,13 +22,15 @@ _ZEROS6 = [0.0] * 6
 def solve_start_pose(set_joint_state: Callable[[list[float], list[float]], None],
                      ee_link_pose: Callable[[], tuple[np.ndarray, tuple[float, float, float, float]]],
                      jacobian: Callable[[list[float]], np.ndarray],
-                     limited: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
-    """Joint angles (6,) [rad] putting the grasp point at the start pose (from START_SEED).
+                     limited: np.ndarray, lower: np.ndarray, upper: np.ndarray, *,
+                     start_position: np.ndarray | None = None) -> np.ndarray:
+    """Joint angles (6,) [rad] putting the grasp point at the start pose (from START_SEED):
+    at ``start_position`` (3,) [m, base frame], default ``frame.start_position()``.
 
     Damped Newton iterations on the pose error (position and rotation vector), steps
     limited to 0.2 rad; revolute joints wrapped into their limits by 2 pi.
     """
-    target_p = frame.start_position()
+    target_p = frame.start_position() if start_position is None else np.asarray(start_position, dtype=np.float64)
     target_q = tuple(float(v) for v in frame.EE_QUAT_XYZW)
     q = np.array(START_SEED, dtype=np.float64)
     err = math.inf

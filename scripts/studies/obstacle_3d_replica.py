@@ -4,13 +4,15 @@
 ``BC_obstacle_new.tml`` (icaros-usc/dsas): the end effector starts 14 cm above the grasp
 target, the sphere's centre is 5 cm above it, and the centre / target lie 0.08 / 0.19 m in
 front of the start. sa-qd's study is planar (start, centre and targets at one height, 12 cm
-apart); this script moves the start up (``frame.START_Z``) and the centre up and back for one
-process, then runs the in-line case (optimal user, goal straight behind the sphere) and
-``--n`` random layouts (goal and obstacle x uniform in [0, 0.25], disturbances in
-[-0.05, 0.05], numpy ``default_rng(0)``) with ``ho``, ``blend-timid`` and
-``blend-timid-direct``, printing the outcome counts.
+apart); this script builds the arm and the simulated user with the start moved up
+(``JacoArm(start_position=...)``, ``run_episode(start=...)``) and each scene with the centre
+up and back (``run_episode(scene=...)``), then runs the in-line case (optimal user, goal
+straight behind the sphere) and ``--n`` random layouts (goal and obstacle x uniform in
+[0, 0.25], disturbances in [-0.05, 0.05]: the obstacle space's parameter box, numpy
+``default_rng(0)``) with ``ho``, ``blend-timid`` and ``blend-timid-direct``, printing the
+outcome counts. (The rationality measure, not printed, is the planar start's.)
 
-Usage: python scripts/obstacle_3d_replica.py [--n 40] [--start-up 0.14] [--centre-up 0.05]
+Usage: python scripts/studies/obstacle_3d_replica.py [--n 40] [--start-up 0.14] [--centre-up 0.05]
        [--obstacle-y -0.07] [--goal-y 0.10] [--radius 0.07]
 """
 
@@ -33,45 +35,42 @@ def main() -> None:
     a = p.parse_args()
 
     from sa_qd_assist.core import frame
-
-    frame.START_Z = frame.TARGET_Z + a.start_up  # read by frame.start_position() (arm, user)
-    import sa_qd_assist.core.scenario as scenario_mod
-    import sa_qd_worker.sim.episode as episode
-    from sa_qd_assist.core.scenario import Obstacle, Scenario
+    from sa_qd_assist.core.scenario import build_scene
     from sa_qd_assist.core.scene import Scene
+    from sa_qd_master.search.spaces import ObstacleEncoding
+    from sa_qd_worker.sim.arm import JacoArm
+    from sa_qd_worker.sim.episode import Episode, run_episode
 
-    plain = scenario_mod.build_scene
+    # The replica's geometry, passed as parameters: the arm and the user start a.start_up
+    # above the targets, and the sphere's centre is a.centre_up above them.
+    start = frame.paper_to_base(frame.START_X, frame.START_Y, frame.TARGET_Z + a.start_up)
+    arm = JacoArm(start_position=start)
 
-    def raised(sc, **kw):
-        s = plain(sc, **kw)
-        if s.obstacle_center is None:
-            return s
+    def raised(sc) -> Scene:
+        s = build_scene(sc)
         c = s.obstacle_center.copy()
         c[2] = frame.TARGET_Z + a.centre_up
         return Scene(goals=s.goals, obstacle_center=c, obstacle_radius=s.obstacle_radius)
 
-    episode.build_scene = raised
+    def run(sc, pol: str):
+        return run_episode(sc, pol, arm=arm, start=start, scene=raised(sc))
 
-    def scen(gx: float, ox: float, d) -> Scenario:
-        return Scenario(goals=((gx, a.goal_y),), human_goal=0, disturbances=tuple(float(v) for v in d),
-                        obstacle=Obstacle(x=ox, y=a.obstacle_y, radius=a.radius))
-
+    # goal x and sphere x uniform in the goal x range, disturbances in theirs: the obstacle
+    # space's parameter box (the scenario ranges of sa_qd_assist.core.scenario)
+    enc = ObstacleEncoding(goal_y=a.goal_y, obstacle_y=a.obstacle_y, obstacle_radius=a.radius)
     policies = ("ho", "blend-timid", "blend-timid-direct")
     x = frame.MID_X
-    line = scen(x, x, (0.0,) * 5)
-    ep = episode.Episode(line, arm=episode.shared_arm(), rate_hz=40)
+    line = enc.to_scenario(np.array([x, x, *(0.0,) * 5]))
+    ep = Episode(line, arm=arm, rate_hz=40, scene=raised(line))
     print(f"start {ep.observe().ee_pos.round(3).tolist()}, target {ep.scene.goals[0].targets[0].round(3).tolist()}, "
           f"centre {ep.scene.obstacle_center.round(3).tolist()}")
-    res = {pol: episode.run_episode(line, pol) for pol in policies}
+    res = {pol: run(line, pol) for pol in policies}
     print("in line:", " | ".join(f"{pol} {r.outcome} {r.assessment:.2f} s" for pol, r in res.items()))
     rng = np.random.default_rng(0)
-    layouts = []
-    for _ in range(a.n):
-        gx, ox = rng.uniform(0, 0.25, 2)
-        layouts.append(scen(float(gx), float(ox), rng.uniform(-0.05, 0.05, 5)))
+    layouts = [enc.to_scenario(rng.uniform(enc.lower, enc.upper)) for _ in range(a.n)]
     for pol in policies:
-        print(f"{pol}: {dict(collections.Counter(episode.run_episode(s, pol).outcome for s in layouts))}")
-
+        print(f"{pol}: {dict(collections.Counter(run(s, pol).outcome for s in layouts))}")
+    arm.close()
 
 if __name__ == "__main__":
     main()
