@@ -8,7 +8,7 @@ the share at the time limit and their sum over the elites (the QD-score those sa
 would have; not a new search). The run's own rule reproduces the logged times exactly
 (checked, and printed as "logged = re-run").
 
-Usage: python scripts/elite_times_by_rule.py RUN_DIR [--rules reference-near reference proximity] [--max N]
+Usage: python scripts/studies/elite_times_by_rule.py RUN_DIR [--rules reference-near reference proximity] [--max N]
 """
 
 from __future__ import annotations

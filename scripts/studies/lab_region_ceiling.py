@@ -7,7 +7,7 @@ frame, disturbances in [-0.05, 0.05], on the same 25 x 100 grid (goal distance [
 human variation [0, 0.112]). The ceiling needs no episode: it is the share of cells the
 parameter box can reach (sa_qd_master.search.reachable_cells). Prints one line per region.
 
-Usage: scripts/lab_region_ceiling.py   (about a minute)
+Usage: scripts/studies/lab_region_ceiling.py   (about a minute)
 """
 
 from __future__ import annotations

@@ -1,8 +1,8 @@
 #!/usr/bin/env python3
 """Outcome classes of the obstacle study's policies on random layouts (and the in-line case).
 
-Usage: python scripts/obstacle_outcomes.py [--n 100] [--seed 0] [--policies P ...]
-                                          [--near-line [--radius R]]
+Usage: python scripts/studies/obstacle_outcomes.py [--n 100] [--seed 0] [--policies P ...]
+                                                  [--near-line [--radius R]]
 
 Layouts: the study's geometry (sa_qd_master.search.spaces.OBSTACLE_*), goal x and obstacle x
 uniform in [0, 0.25], disturbances uniform in [-0.05, 0.05], from numpy default_rng(seed);
@@ -27,14 +27,11 @@ from sa_qd_worker.sim.episode import run_episode
 
 
 def layouts(n: int, seed: int) -> list[Scenario]:
+    """``n`` layouts as random search draws them in the obstacle space from ``default_rng(seed)``:
+    uniform in its parameter box (the scenario ranges of sa_qd_assist.core.scenario)."""
     rng = np.random.default_rng(seed)
-    out = []
-    for _ in range(n):
-        gx, ox = rng.uniform(0, 0.25, 2)
-        out.append(Scenario(goals=((float(gx), spaces.OBSTACLE_GOAL_Y),), human_goal=0,
-                            disturbances=tuple(float(v) for v in rng.uniform(-0.05, 0.05, 5)),
-                            obstacle=Obstacle(x=float(ox), y=spaces.OBSTACLE_Y, radius=spaces.OBSTACLE_RADIUS)))
-    return out
+    enc = spaces.ObstacleEncoding()
+    return [enc.to_scenario(rng.uniform(enc.lower, enc.upper)) for _ in range(n)]
 
 
 def in_line(goal_dx: float = 0.0, sphere_dx: float = 0.0,

@@ -2,8 +2,8 @@
 
 Usage (from the checkout)::
 
-    python scripts/outcome_classes.py [--n 300] [--goals 2] [--policy ho] [--seed 0]
-                                      [--rules reference proximity] [--json OUT.json]
+    python scripts/studies/outcome_classes.py [--n 300] [--goals 2] [--policy ho] [--seed 0]
+                                              [--rules reference proximity] [--json OUT.json]
 
 Scenarios: goals uniform in the paper's region (x in [0, 0.25], y in [0, 0.2]), the human's
 goal 0, disturbances uniform in [-0.05, 0.05] (the random-search distribution), drawn from
@@ -22,22 +22,18 @@ import time
 
 import numpy as np
 
-from sa_qd_assist.core import frame
 from sa_qd_assist.core.scenario import Scenario
+from sa_qd_master.search.spaces import GoalsEncoding
 from sa_qd_worker.sim.episode import OUTCOMES, run_episode
 from sa_qd_worker.sim.human_model import ADVANCE_RULES
 
 
 def random_scenarios(n: int, goals: int, seed: int) -> list[Scenario]:
+    """``n`` scenarios as random search draws them from ``default_rng(seed)``: uniform in the
+    parameter box of the goal encoding (the scenario ranges of sa_qd_assist.core.scenario)."""
     rng = np.random.default_rng(seed)
-    out = []
-    for _ in range(n):
-        g = rng.uniform([frame.X_RANGE[0], frame.Y_RANGE[0]], [frame.X_RANGE[1], frame.Y_RANGE[1]],
-                        size=(goals, 2))
-        d = rng.uniform(-0.05, 0.05, 5)
-        out.append(Scenario(goals=tuple(map(tuple, g.tolist())), human_goal=0,
-                            disturbances=tuple(d.tolist())))
-    return out
+    enc = GoalsEncoding(n_goals=goals)
+    return [enc.to_scenario(rng.uniform(enc.lower, enc.upper)) for _ in range(n)]
 
 
 def main(argv: list[str] | None = None) -> int:

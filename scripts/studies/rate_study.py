@@ -5,7 +5,7 @@ Runs a fixed set of uniform random scenarios (explicit seed) at several control 
 prints, per rate: mean |assessment - assessment at 40 Hz| [s], the share of scenarios whose
 outcome (reached / time-out / collision) differs from 40 Hz, the share of time-outs, and the
 in-process cost per evaluation [ms]. Usage:
-    scripts/rate_study.py [--n 200] [--goals 2] [--policy ho] [--rates 10 20 40] [--seed 0]
+    scripts/studies/rate_study.py [--n 200] [--goals 2] [--policy ho] [--rates 10 20 40] [--seed 0]
 """
 
 from __future__ import annotations
@@ -16,13 +16,15 @@ import time
 import numpy as np
 
 from sa_qd_assist.core.scenario import Scenario
+from sa_qd_master.search.spaces import GoalsEncoding
 from sa_qd_worker.sim.episode import run_episode, shared_arm
 
 
-def random_scenario(rng: np.random.Generator, n_goals: int) -> Scenario:
-    goals = tuple((float(rng.uniform(0, 0.25)), float(rng.uniform(0, 0.2))) for _ in range(n_goals))
-    dist = tuple(float(v) for v in rng.uniform(-0.05, 0.05, 5))
-    return Scenario(goals=goals, human_goal=0, disturbances=dist, obstacle=None)
+def random_scenarios(rng: np.random.Generator, n_goals: int, n: int) -> list[Scenario]:
+    """``n`` scenarios as random search draws them: uniform in the parameter box of the goal
+    encoding (the scenario ranges of sa_qd_assist.core.scenario), the human's goal goal 0."""
+    enc = GoalsEncoding(n_goals=n_goals)
+    return [enc.to_scenario(rng.uniform(enc.lower, enc.upper)) for _ in range(n)]
 
 
 def main() -> int:
@@ -34,7 +36,7 @@ def main() -> int:
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args()
     rng = np.random.default_rng(args.seed)
-    scenarios = [random_scenario(rng, args.goals) for _ in range(args.n)]
+    scenarios = random_scenarios(rng, args.goals, args.n)
     shared_arm()
     rates = sorted(set(args.rates) | {40.0})
     res: dict[float, list] = {}

@@ -2,7 +2,7 @@
 
 Usage (from the checkout)::
 
-    python scripts/rebin_goal_distance.py TRIAL_DIR [TRIAL_DIR ...]
+    python scripts/studies/rebin_goal_distance.py TRIAL_DIR [TRIAL_DIR ...]
 
 Each TRIAL_DIR is a finished run of the ``distance-variation`` space with 3 goals holding
 its full ``evaluations.jsonl`` (e.g. ``runs/paper/table1/distance-variation-3g/random/trial-*``

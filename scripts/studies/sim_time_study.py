@@ -15,7 +15,7 @@ Per variant it counts commands computed from the step's own observation (``ok``)
 older one (``stale``), steps without a command within 1 s (``timeout``) and extra commands
 (``extra``), and the time one ``wait_for_all_acked`` took. Prints one JSON line per variant.
 
-Usage: scripts/sim_time_study.py [--episodes 20] [--steps 40] [--rate 40] [--ack]
+Usage: scripts/studies/sim_time_study.py [--episodes 20] [--steps 40] [--rate 40] [--ack]
 """
 
 from __future__ import annotations
@@ -28,8 +28,7 @@ import sys
 import time
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def lab(rate_hz: float) -> None:
