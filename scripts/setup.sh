@@ -108,7 +108,7 @@ from sa_qd_msgs.msg import Scenario, Scene, Belief, EvaluationResult
 from tf2_msgs.msg import TFMessage
 from visualization_msgs.msg import MarkerArray') \
   || fail "importing rclpy / sa_qd_msgs / the sa-qd packages"
-"$PY" "$ROOT/scripts/ros_selfcheck.py" || fail "a service call between two processes"
+"$PY" "$ROOT/scripts/checks/ros_selfcheck.py" || fail "a service call between two processes"
 
 STEP="browser"
 # The explorer's browser test (tests/report/test_explorer_browser.py) needs Debian's chromium and

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Start an sa-qd ROS 2 worker: scripts/worker.sh [--id ID] [--assist ho|...|external] [...]
+# Start an sa-qd ROS 2 worker: scripts/worker.sh [--id ID] [--policy ho|...|external] [...]
 # (all arguments go to `sa-qd worker`; see `sa-qd worker --help` and docs/topics.md).
 # Runs scripts/setup.sh (quietly) first when the virtual environment is missing.
 set -euo pipefail

@@ -8,20 +8,16 @@ distance of the grasp point from the integrated reference after each tick. The l
 kinematic at the physics rate (240 Hz), is the "Jacobian re-evaluated every physics
 substep" variant, for comparison with holding qdot over a control period.
 
-Usage: ``.venv/bin/python scripts/bench_arm.py [--repeats 5] [--seconds 10]``.
+Usage: ``.venv/bin/python scripts/benchmarks/bench_arm.py [--repeats 5] [--seconds 10]``.
 """
 
 from __future__ import annotations
 
 import argparse
 import math
-import sys
 import time
-from pathlib import Path
 
 import numpy as np
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from sa_qd_assist.core import frame
 from sa_qd_assist.core.scene import Goal, Scene

@@ -10,7 +10,7 @@ differences. Every pair of results must be identical (recording never changes th
 episode), else exit 1. ``--keep DIR`` copies one bag with the visualization topics of
 each scenario there (e.g. for ``sa-qd replay BAG --video``).
 
-Usage: scripts/bench_bag_viz.py [--n 12] [--policy ho] [--scenario FILE.json ...] [--json OUT] [--keep DIR]
+Usage: scripts/benchmarks/bench_bag_viz.py [--n 12] [--policy ho] [--scenario FILE.json ...] [--json OUT] [--keep DIR]
 """
 
 from __future__ import annotations
@@ -24,10 +24,10 @@ import tempfile
 import time
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
+# the sibling benchmark's scenarios and wait (Python puts this folder first on sys.path)
+from bench_ros import SCENARIOS, _wait_ready
 
-from scripts.bench_ros import SCENARIOS, _wait_ready  # noqa: E402
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def _bag(path: Path) -> tuple[int, int]:
@@ -57,7 +57,7 @@ def main() -> int:
     with RosProcessGroup(log_dir=tmp / "log") as group:
         log = tmp / "worker.log"
         proc = group.python("-m", "sa_qd_master.cli.main", "worker", "--id", "bviz", "--bag-dir", str(tmp / "bags"),
-                            "--assist", args.policy, name="worker", stdout=log.open("wb"), cwd=str(ROOT))
+                            "--policy", args.policy, name="worker", stdout=log.open("wb"), cwd=str(ROOT))
         _wait_ready(log, proc)
         group.apply_to_current_process()
         with WorkerClient(worker_id="bviz", discover_timeout_s=30) as client:

@@ -2,7 +2,8 @@
 """Page size, load time and click time of an ``sa-qd explore`` page in headless Chromium.
 
     .venv/bin/sa-qd explore RUN [RUN ...] --out x/
-    .venv/bin/python scripts/bench_explorer.py x/explore.html [--repeat 5] [--screenshots docs/results/figures]
+    .venv/bin/python scripts/benchmarks/bench_explorer.py x/explore.html [--repeat 5] \
+        [--screenshots docs/results/figures]
 
 Load: the browser's navigation start to the page's ready flag (every archive drawn), for the
 first load in a fresh browser and for the later ones (median, max). Click: a real click (selenium ActionChains)

@@ -16,7 +16,7 @@ result against the in-process one (bit-identical) and prints, as JSON:
 * bag cost per evaluation: size on disk [KB] (zstd and none) and, offline, the time [ms]
   to write a recorded evaluation's messages through the same recorder.
 
-Usage: scripts/bench_ros.py [--n 12] [--policy ho] [--layouts inprocess,processes]
+Usage: scripts/benchmarks/bench_ros.py [--n 12] [--policy ho] [--layouts inprocess,processes]
                             [--executors events,single] [--json OUT]
 """
 
@@ -30,8 +30,7 @@ import tempfile
 import time
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
+ROOT = Path(__file__).resolve().parents[2]
 
 SCENARIOS = [
     {"goals": [[0.05, 0.1], [0.2, 0.15]], "human_goal": 0, "disturbances": [0.01, -0.02, 0.03, 0.0, 0.01],
@@ -78,7 +77,7 @@ def bench_layout(layout: str, executor: str, n: int, policy: str, tmp: Path) -> 
     with RosProcessGroup(log_dir=tmp / f"log-{tag}") as group:
         log = tmp / f"worker-{tag}.log"
         proc = group.python("-m", "sa_qd_master.cli.main", "worker", "--id", "bench", "--nodes", layout,
-                            "--executor", executor, "--bag-dir", str(tmp / f"bags-{tag}"), "--assist", policy,
+                            "--executor", executor, "--bag-dir", str(tmp / f"bags-{tag}"), "--policy", policy,
                             name="worker", stdout=log.open("wb"), cwd=str(ROOT))
         _wait_ready(log, proc)
         group.apply_to_current_process()

@@ -11,7 +11,7 @@ and the ratio base / new of the time per tick (wall time, or with ``--clock cpu`
 less sensitive to other load on the machine). Each worker also checks that every block
 gives the same assessments, and the two versions' sums of assessments are compared.
 
-Usage: PYTHONPATH=. python scripts/bench_speedup.py /path/to/base-checkout
+Usage: PYTHONPATH=. python scripts/benchmarks/bench_speedup.py /path/to/base-checkout
            [--n 20] [--blocks 5] [--policies ho blend-timid] [--kinds 2goal obstacle]
 """
 
@@ -43,6 +43,8 @@ def _scenarios(kind: str, n: int, seed: int) -> list:
     sc = _layout("sa_qd_assist.core.scenario", "sa_qd_worker.scenario")
     Obstacle, Scenario = sc.Obstacle, sc.Scenario
 
+    # The ranges are written here on purpose, not read from the code under test: two code
+    # versions must get the same scenarios, and an older checkout lacks today's constants.
     rng = np.random.default_rng(seed)
     out = []
     for _ in range(n):
@@ -105,7 +107,7 @@ class _Worker:
 def main() -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("base", nargs="?", help="checkout of the base commit (its root, put on PYTHONPATH)")
-    p.add_argument("--new", default=str(Path(__file__).resolve().parent.parent),
+    p.add_argument("--new", default=str(Path(__file__).resolve().parents[2]),
                    help="checkout of the new code (default: this one)")
     p.add_argument("--n", type=int, default=20, help="scenarios per block")
     p.add_argument("--blocks", type=int, default=5, help="blocks per version and configuration")

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Cost of the standard-message contract against the sa-qd contract, side by side in one run.
 
-Two workers with ``--assist external`` in one isolated ROS domain, each driving an external
+Two workers with ``--policy external`` in one isolated ROS domain, each driving an external
 node in its own process that commands exactly what the user commands (pure teleoperation,
 so both run the same trajectories, tick for tick):
 
@@ -21,7 +21,7 @@ on wall time (its assisting default, ``max_alpha`` 0.7) evaluates each scenario 
 prints, per scenario, how many distinct results (all keys but timings) and the range of
 ticks and assessment [s] (wall-clock stepping is not bit-identical: this says how much).
 
-Usage: scripts/bench_standard.py [--n 12] [--wall K] [--json OUT]
+Usage: scripts/benchmarks/bench_standard.py [--n 12] [--wall K] [--json OUT]
 """
 
 from __future__ import annotations
@@ -34,11 +34,10 @@ import tempfile
 import time
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-sys.path.insert(0, str(ROOT / "scripts"))
+# the same three scenarios as the sibling bench_ros.py (Python puts this folder first on sys.path)
+from bench_ros import SCENARIOS
 
-from bench_ros import SCENARIOS  # noqa: E402  (the same three scenarios as bench_ros.py)
+ROOT = Path(__file__).resolve().parents[2]
 
 IGNORED = ("wall_time", "bag_path", "worker_id", "final_belief", "outcome")
 
@@ -78,7 +77,7 @@ def main(argv: list[str] | None = None) -> int:
         }
         for wid, (flags, node) in nodes.items():
             log = tmp / f"worker-{wid}.log"
-            proc = group.python("-m", "sa_qd_master.cli.main", "worker", "--id", wid, "--assist", "external",
+            proc = group.python("-m", "sa_qd_master.cli.main", "worker", "--id", wid, "--policy", "external",
                                 "--bag-dir", str(tmp / "bags"), *flags, name=f"worker-{wid}", stdout=log.open("wb"),
                                 cwd=str(ROOT))
             _wait_line(log, proc, '{"event": "ready"')
@@ -131,7 +130,7 @@ def _wall_clock(group, tmp: Path, k: int) -> list[dict]:
 
     wid = "wall"
     log = tmp / "worker-wall.log"
-    proc = group.python("-m", "sa_qd_master.cli.main", "worker", "--id", wid, "--assist", "external",
+    proc = group.python("-m", "sa_qd_master.cli.main", "worker", "--id", wid, "--policy", "external",
                         "--no-bags", "--contract", "standard", "--stepping", "wall-clock", name="worker-wall",
                         stdout=log.open("wb"), cwd=str(ROOT))
     _wait_line(log, proc, '{"event": "ready"')

@@ -8,7 +8,7 @@ fitting the tree ensemble, the model search and, inside it, the model's predicti
 (queries per second), and the selection. The first round of a process also pays pyribs'
 numba compilation; a warm-up round is run first and not reported.
 
-Usage: scripts/bench_surrogate.py RUN [--rows 1000 5000 10000]
+Usage: scripts/benchmarks/bench_surrogate.py RUN [--rows 1000 5000 10000]
 """
 
 from __future__ import annotations

@@ -9,8 +9,8 @@ reference pose, joint state) and a SHA-256 of each trace, all floats as ``float.
 output of two code versions can be compared exactly (``cmp`` or ``--compare``).
 
 Usage (run with the code version under test on PYTHONPATH):
-    PYTHONPATH=. python scripts/check_identical.py out.json
-    python scripts/check_identical.py --compare base.json new.json
+    PYTHONPATH=. python scripts/checks/check_identical.py out.json
+    python scripts/checks/check_identical.py --compare base.json new.json
 """
 
 from __future__ import annotations
@@ -55,6 +55,8 @@ def scenarios(kind: str, n: int, seed: int) -> list:
     sc = _layout("sa_qd_assist.core.scenario", "sa_qd_worker.scenario")
     Obstacle, Scenario = sc.Obstacle, sc.Scenario
 
+    # The ranges are written here on purpose, not read from the code under test: two code
+    # versions must get the same scenarios, and an older checkout lacks today's constants.
     rng = np.random.default_rng(seed)
     out = []
     for _ in range(n):
@@ -108,13 +110,15 @@ def cases() -> list[tuple[Any, str, str, float, bool]]:
     return out
 
 
-def evaluate_dict_cases() -> list[dict[str, Any]]:
-    """A few :func:`evaluate_scenario` calls (the process-pool entry)."""
+def evaluate_dict_cases(first: int | None = None) -> list[dict[str, Any]]:
+    """A few :func:`evaluate_scenario` calls (the process-pool entry); only the ``first`` ones if given."""
     evaluate_scenario = _layout("sa_qd_worker.sim.episode", "sa_qd_worker.episode").evaluate_scenario
 
     out = []
     for sc in scenarios("obstacle", 2, 404) + scenarios("2goal", 2, 505):
         for opts in ({}, {"policy": "blend-aggressive", "rate_hz": 20}):
+            if first is not None and len(out) >= first:
+                return out
             out.append({"scenario": sc.to_dict(), "options": opts, "result": evaluate_scenario(sc.to_dict(), opts)})
     return out
 
@@ -140,12 +144,17 @@ def main() -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("out", nargs="?", help="JSON file to write")
     p.add_argument("--compare", nargs=2, metavar=("A", "B"), help="compare two written files")
+    p.add_argument("--first", type=int, default=None, metavar="N",
+                   help="only the first N episodes and N evaluate_scenario calls (a smoke test; default all)")
     args = p.parse_args()
     if args.compare:
         return compare(*args.compare)
     if not args.out:
         p.error("give an output file or --compare A B")
-    data = {"cases": [_hex(run_case(*c)) for c in cases()], "evaluate": _hex(evaluate_dict_cases())}
+    if args.first is not None and args.first < 1:
+        p.error(f"--first: expected N >= 1, got {args.first}")
+    data = {"cases": [_hex(run_case(*c)) for c in cases()[:args.first]],
+            "evaluate": _hex(evaluate_dict_cases(args.first))}
     outcomes: dict[str, int] = {}
     for c in data["cases"]:
         outcomes[c["result"]["outcome"]] = outcomes.get(c["result"]["outcome"], 0) + 1

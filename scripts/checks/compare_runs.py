@@ -6,7 +6,7 @@ the measures (incl. the other measures), reached / collided, the outcome class, 
 parameters. Timings, workers, bag paths, stepping records and run ids are ignored. Prints
 one line per run and exits 1 on any difference.
 
-Usage: scripts/compare_runs.py A B      (A, B: run directories, or folders of them)
+Usage: scripts/checks/compare_runs.py A B      (A, B: run directories, or folders of them)
 
 Two run directories are compared with each other whatever their names; two folders of runs
 are paired by the names of the runs inside.

@@ -1,8 +1,8 @@
 #!/usr/bin/env python3
 """The real ``teleop_twist_keyboard`` node drives ``sa-qd live``; its Twist is in the bag.
 
-    scripts/keyboard_check.py /path/to/teleop_twist_keyboard.py [--stamped] [--both]
-    SA_QD_TELEOP_KEYBOARD=/path/to/teleop_twist_keyboard.py scripts/keyboard_check.py
+    scripts/checks/keyboard_check.py /path/to/teleop_twist_keyboard.py [--stamped] [--both]
+    SA_QD_TELEOP_KEYBOARD=/path/to/teleop_twist_keyboard.py scripts/checks/keyboard_check.py
 
 The file is ros2/teleop_twist_keyboard's node, unmodified and not shipped with sa-qd (BSD
 licence; it has no wheel on the package indexes). The check:
@@ -53,9 +53,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-ROOT = Path(__file__).resolve().parents[1]
-if str(ROOT) not in sys.path:
-    sys.path.insert(0, str(ROOT))
+ROOT = Path(__file__).resolve().parents[2]
 
 ENV_VAR = "SA_QD_TELEOP_KEYBOARD"
 DEFAULT_SCENARIO = ROOT / "examples" / "scenarios" / "separated.json"

@@ -46,7 +46,6 @@ def serve() -> int:
 
 
 def check(timeout_s: float) -> int:
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
     from sa_qd_worker.ros.processes import RosProcessGroup
 
     with RosProcessGroup() as group:
