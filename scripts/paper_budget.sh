@@ -1,13 +1,13 @@
 #!/usr/bin/env bash
 # The paper's experiments at the paper's budget (issue 12), one trial at a time, resumable,
-# each finished trial's summary committed as it finishes:
+# each finished trial's summary exported as it finishes (and committed with --commit):
 #   table1: 3 spaces x MAP-Elites, CMA-ES, random (5 trials) + CMA-ME, CMA-MAE (3 trials), 10,000 each;
 #   obstacle: MAP-Elites, 20,000 evaluations per policy.
 # Run directories (logs, checkpoints, bags) go to runs/paper (not committed); the summaries
 # (sa_qd_master/runs/summary.py: config, progress, archive, elites, per-cell counts) to
-# results/paper-budget/, committed; `sa-qd report results/paper-budget/*` reads them.
+# results/paper-budget/ (committed with --commit); `sa-qd report results/paper-budget/*` reads them.
 # Killed at any point, the next call resumes the unfinished trial (sa-qd experiment resumes)
-# and skips the finished ones. Usage: [PARTS="table1 obstacle"] [SUMMARY_REPO=DIR] scripts/paper_budget.sh [--no-commit]
+# and skips the finished ones. Usage: [PARTS="table1 obstacle"] [SUMMARY_REPO=DIR] scripts/paper_budget.sh [--commit]
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$ROOT"
@@ -17,8 +17,13 @@ RUNS="${PAPER_RUNS:-runs/paper}"
 # the runs execute a frozen copy of the code.
 SUMMARY_REPO="${SUMMARY_REPO:-$ROOT}"
 SUMMARY="$SUMMARY_REPO/results/paper-budget"
-COMMIT=1
-[ "${1:-}" = "--no-commit" ] && COMMIT=0
+COMMIT=0  # --commit: commit each finished trial's summaries in SUMMARY_REPO (opt-in)
+case "${1:-}" in
+  "") ;;
+  --commit) COMMIT=1 ;;
+  --no-commit) echo "[paper_budget] --no-commit is deprecated: not committing is the default (--commit to commit)" >&2 ;;
+  *) echo "paper_budget.sh: unknown argument ${1} (expected nothing or --commit)" >&2; exit 2 ;;
+esac
 PROCS="${PROCS:-2}"
 
 BUDGET_NAME="paper budget"

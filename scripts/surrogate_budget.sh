@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Issue 21's runs at the lab's budget (10,000 real evaluations per trial), one trial at a
-# time, resumable, each finished trial's summary committed as it finishes, in priority order:
+# time, resumable, each finished trial's summary exported as it finishes (committed with
+# --commit), in priority order:
 #   1. surrogate, BC1 & BC2 with 2 goals (distance-variation-2g), trials 0-4
 #   2. cma-mae-lab (the lab's CMA-MAE settings), distance-variation-2g, trials 0-2
 #   3. surrogate, distance-rationality-2g and distance-variation-3g, trials 0-2
@@ -8,9 +9,9 @@
 #   5. distance-variation-2g trials 3-4 of cma-mae-lab, cma-mae and cma-me (trials 0-2 of the
 #      last two are results/paper-budget's)
 # Run directories go to runs/surrogate (not committed), summaries to
-# results/surrogate-budget/ (committed). Killed at any point, the next call resumes the
+# results/surrogate-budget/ (committed with --commit). Killed at any point, the next call resumes the
 # unfinished trial and skips the finished ones (a committed summary counts as finished).
-# Usage: [SUMMARY_REPO=DIR] [STEPS="1 2 3 4 5"] scripts/surrogate_budget.sh [--no-commit]
+# Usage: [SUMMARY_REPO=DIR] [STEPS="1 2 3 4 5"] scripts/surrogate_budget.sh [--commit]
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$ROOT"
@@ -18,8 +19,13 @@ SAQD="${SAQD:-$ROOT/.venv/bin/sa-qd}"
 RUNS="${SURROGATE_RUNS:-runs/surrogate}"
 SUMMARY_REPO="${SUMMARY_REPO:-$ROOT}"
 SUMMARY="$SUMMARY_REPO/results/surrogate-budget"
-COMMIT=1
-[ "${1:-}" = "--no-commit" ] && COMMIT=0
+COMMIT=0  # --commit: commit each finished trial's summaries in SUMMARY_REPO (opt-in)
+case "${1:-}" in
+  "") ;;
+  --commit) COMMIT=1 ;;
+  --no-commit) echo "[surrogate_budget] --no-commit is deprecated: not committing is the default (--commit to commit)" >&2 ;;
+  *) echo "surrogate_budget.sh: unknown argument ${1} (expected nothing or --commit)" >&2; exit 2 ;;
+esac
 PROCS="${PROCS:-2}"
 STEPS="${STEPS:-1 2 3 4 5}"
 
