@@ -82,7 +82,7 @@ class WorkerNode(Node):
     Args:
         arm: the arm node (same process and executor).
         worker_id: reported in every answer and bag name.
-        assist: the worker's ``--assist`` (a policy name, or ``external``).
+        assist: the worker's ``--policy`` (a policy name, or ``external``).
         set_policy: see :data:`PolicySetter`; None for ``external``.
         bag_dir: where bags go (``<bag_dir>/<run_id>/eval_<id>_<worker>``); None: no bags.
         stepping: standard contract (the arm's ``contract``): ``sim-time`` (lockstep) or

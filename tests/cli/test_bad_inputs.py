@@ -45,8 +45,8 @@ FLAG_CASES = [
     (["master", "--wait-timeout", "inf"], "--wait-timeout"),
     (["master", "--procs", "-3"], "--procs"),
     (["master", "--progress-every", "0"], "--progress-every"),
-    (["worker", "--startup-timeout", "-1"], "--startup-timeout"),
-    (["worker", "--startup-timeout", "nan"], "--startup-timeout"),
+    (["worker", "--wait-timeout", "-1"], "--wait-timeout"),
+    (["worker", "--wait-timeout", "nan"], "--wait-timeout"),
     (["worker", "--id-check", "inf"], "--id-check"),
 ]
 
@@ -69,8 +69,8 @@ def no_lease(monkeypatch):
 
 @pytest.mark.parametrize("extra,message", [
     (["--id", "wörker"], "worker id: expected ASCII letters"),
-    (["--id", "w1", "--prefix", "/sa qd/workers"], "prefix: expected an absolute ROS namespace"),
-    (["--id", "w1", "--prefix", "relative"], "prefix: expected an absolute ROS namespace"),
+    (["--id", "w1", "--namespace", "/sa qd/workers"], "prefix: expected an absolute ROS namespace"),
+    (["--id", "w1", "--namespace", "relative"], "prefix: expected an absolute ROS namespace"),
 ], ids=["non-ascii-id", "prefix-with-space", "relative-prefix"])
 def test_worker_names_refused_before_ros(tmp_path, capsys, no_lease, extra, message):
     assert main(["worker", *extra, "--bag-dir", str(tmp_path / "bags")]) == 2

@@ -10,7 +10,7 @@ from sa_qd_assist.policies import obstacle_detour
 from sa_qd_master.search import spaces
 from sa_qd_worker.sim.episode import run_episode
 
-#: Two of 100 random obstacle layouts (nos. 23 and 40 of scripts/obstacle_outcomes.py, numpy
+#: Two of 100 random obstacle layouts (nos. 23 and 40 of scripts/studies/obstacle_outcomes.py, numpy
 #: default_rng(0), the study's geometry) where timid blending drives the end effector into the
 #: sphere and hindsight optimization reaches the goal.
 BLENDING_COLLIDES = [

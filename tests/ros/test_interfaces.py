@@ -105,8 +105,8 @@ def test_service_types_round_trip():
 
 @pytest.mark.ros
 def test_service_call_between_two_processes():
-    """scripts/ros_selfcheck.py starts a server process and calls it with the real types."""
-    out = subprocess.run([sys.executable, str(ROOT / "scripts" / "ros_selfcheck.py")],
+    """scripts/checks/ros_selfcheck.py starts a server process and calls it with the real types."""
+    out = subprocess.run([sys.executable, str(ROOT / "scripts" / "checks" / "ros_selfcheck.py")],
                          capture_output=True, text=True, timeout=60)
     assert out.returncode == 0, out.stdout + out.stderr
     assert "service call between two processes: ok" in out.stdout

@@ -70,7 +70,7 @@ def test_master_and_worker_in_separate_namespaces(two_hosts, tmp_path):
         master = group.start(["ip", "netns", "exec", master_ns, sys.executable, "-m", "sa_qd_master.cli.main",
                               "master", "--algorithm", "random", "--space", "distance-variation",
                               "--evaluations", "12", "--seed", "5", "--rate", "10", "--out", str(out),
-                              "--quiet", "--no-plots", "--wait-workers", "1", "--wait-timeout", "60"],
+                              "--no-progress", "--no-plots", "--wait-workers", "1", "--wait-timeout", "60"],
                              name="master")
         text, _ = master.communicate(timeout=300)
         assert master.returncode == 0, text.decode(errors="replace")

@@ -23,7 +23,7 @@ def _worker(group, wid: str, tmp: Path, *extra: str):
 
 
 def _master(group, out: Path, *args: str, wait: int = 2):
-    return group.python("-m", "sa_qd_master.cli.main", "master", "--out", str(out), "--quiet", "--no-plots",
+    return group.python("-m", "sa_qd_master.cli.main", "master", "--out", str(out), "--no-progress", "--no-plots",
                         "--wait-workers", str(wait), "--wait-timeout", "60", *args, name="master")
 
 
@@ -93,8 +93,8 @@ def test_master_killed_and_resumed(ros_group, tmp_path):
     master.wait()
     before = len(_records(out))
     assert 0 < before < k
-    resumed = ros_group.python("-m", "sa_qd_master.cli.main", "master", "--resume", str(out), "--quiet", "--no-plots",
-                               "--wait-workers", "2", name="master-resume")
+    resumed = ros_group.python("-m", "sa_qd_master.cli.main", "master", "--resume", str(out), "--no-progress",
+                               "--no-plots", "--wait-workers", "2", name="master-resume")
     _finish(resumed)
     _assert_exact(out, k)
 

@@ -43,15 +43,16 @@ def _wait_records(out: Path, n: int, proc, timeout_s: float = 180.0) -> None:
 def test_node_killed_restarted_and_master_resumed(ros_group, start_worker, start_node, tmp_path):
     from sa_qd_worker.ros.bag import read_messages
 
-    start_worker("--assist", "external", "--contract", "standard")
+    start_worker("--policy", "external", "--contract", "standard")
     node = probe(start_node)
     out = tmp_path / "run"
     k = 14
     logs = [tmp_path / "master-1.log", tmp_path / "master-2.log"]
     # Small and slow-ish: 10 Hz, the worker's time-outs set from the master (dispatch.*).
     master = ros_group.python(
-        "-m", "sa_qd_master.cli.main", "master", "--out", str(out), "--quiet", "--no-plots", "--wait-workers", "1",
-        "--wait-timeout", "60", "--policy", "external", "--algorithm", "random", "--space", "distance-variation",
+        "-m", "sa_qd_master.cli.main", "master", "--out", str(out), "--no-progress", "--no-plots",
+        "--wait-workers", "1", "--wait-timeout", "60", "--policy", "external", "--algorithm", "random",
+        "--space", "distance-variation",
         "--goals", "2", "--evaluations", str(k), "--seed", "6", "--rate", "10",
         "--set", "dispatch.tick_timeout_s=2", "--set", "dispatch.ready_timeout_s=12",
         "--set", "dispatch.max_retries=5", name="master", stdout=logs[0].open("wb"), cwd=str(ROOT))
@@ -65,7 +66,7 @@ def test_node_killed_restarted_and_master_resumed(ros_group, start_worker, start
     master.wait(10)
     before = len(_records(out))
     assert 8 <= before < k
-    resumed = ros_group.python("-m", "sa_qd_master.cli.main", "master", "--resume", str(out), "--quiet",
+    resumed = ros_group.python("-m", "sa_qd_master.cli.main", "master", "--resume", str(out), "--no-progress",
                                "--no-plots", "--wait-workers", "1", name="master-resume",
                                stdout=logs[1].open("wb"), cwd=str(ROOT))
     assert resumed.wait(240) == 0, logs[1].read_text(errors="replace")[-3000:]

@@ -37,7 +37,7 @@ def test_surrogate_over_ros_gives_the_in_process_archive(ros_group, tmp_path):
     _finish(_master(ros_group, ros_out, *ARGS, "--evaluations", str(k)))
     local_out = tmp_path / "local"
     subprocess.run([sys.executable, "-m", "sa_qd_master.cli.main", "master", "--transport", "local", "--procs", "2",
-                    "--out", str(local_out), "--quiet", "--no-plots", *ARGS, "--evaluations", str(k)],
+                    "--out", str(local_out), "--no-progress", "--no-plots", *ARGS, "--evaluations", str(k)],
                    check=True, timeout=600, env=dict(os.environ))
     _assert_exact(ros_out, k)
     _assert_exact(local_out, k)
@@ -61,7 +61,7 @@ def test_surrogate_master_killed_and_resumed_finishes_its_budget(ros_group, tmp_
     master.wait()
     before = len(_records(out))
     assert 12 < before < k
-    resumed = ros_group.python("-m", "sa_qd_master.cli.main", "master", "--resume", str(out), "--quiet",
+    resumed = ros_group.python("-m", "sa_qd_master.cli.main", "master", "--resume", str(out), "--no-progress",
                                "--no-plots", "--wait-workers", "2", name="master-resume")
     _finish(resumed)
     recs = _assert_exact(out, k)

@@ -1,6 +1,6 @@
 """The real ros2/teleop_twist_keyboard node, typed at through a pseudo-terminal, drives
 ``sa-qd live``, and the episode's bag records its Twist / TwistStamped
-(scripts/keyboard_check.py). The node's file is not shipped: set SA_QD_TELEOP_KEYBOARD to an
+(scripts/checks/keyboard_check.py). The node's file is not shipped: set SA_QD_TELEOP_KEYBOARD to an
 unmodified teleop_twist_keyboard.py (2.4.0, Jazzy's, for the stamped case), else this skips."""
 
 from __future__ import annotations
@@ -27,7 +27,7 @@ TELEOP = os.environ.get(ENV_VAR, "")
 def test_teleop_twist_keyboard_drives_live(stamped, tmp_path):
     if not Path(TELEOP).is_file():
         pytest.fail(f"{ENV_VAR}={TELEOP}: no such file")
-    cmd = [sys.executable, str(ROOT / "scripts" / "keyboard_check.py"), TELEOP, "--json",
+    cmd = [sys.executable, str(ROOT / "scripts" / "checks" / "keyboard_check.py"), TELEOP, "--json",
            "--out-dir", str(tmp_path), *(["--stamped"] if stamped else [])]
     proc = subprocess.run(cmd, capture_output=True, text=True, timeout=600, cwd=str(ROOT))
     if proc.returncode == 3:

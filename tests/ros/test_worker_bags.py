@@ -127,7 +127,7 @@ def test_killed_worker_leaves_only_a_partial_bag(start_worker, tmp_path):
 
     from sa_qd_worker.ros.ros_client import WorkerClient, make_request
 
-    proc, _ = start_worker("--assist", "external")  # no assistance node: the episode waits
+    proc, _ = start_worker("--policy", "external")  # no assistance node: the episode waits
     with WorkerClient(worker_id="w1", discover_timeout_s=20) as client:
         client.client.call_async(make_request(SCENARIOS["two_goals"], options={"ready_timeout_s": 60},
                                               run_id="killed", evaluation_id=7))

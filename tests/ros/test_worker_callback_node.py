@@ -21,8 +21,8 @@ pytestmark = pytest.mark.ros
 def test_user_callback_node_is_stepped_like_the_timer_node(ros_group, tmp_path, start_worker):
     from sa_qd_worker.ros.bag import read_messages
 
-    start_worker("--assist", "external", "--contract", "standard", worker_id="timer")
-    start_worker("--assist", "external", "--contract", "standard", worker_id="callback")
+    start_worker("--policy", "external", "--contract", "standard", worker_id="timer")
+    start_worker("--policy", "external", "--contract", "standard", worker_id="callback")
     start_example(ros_group, tmp_path, "/sa_qd/workers/timer", name="timer")
     start_example(ros_group, tmp_path, "/sa_qd/workers/callback", "-p", "trigger:=user", name="callback")
     for name in ("two_goals", "obstacle", "three_goals"):

@@ -56,7 +56,7 @@ def test_malformed_requests_refused_then_served(start_worker):
 def test_missing_assistance_node_is_an_error_not_a_hang(start_worker):
     from sa_qd_worker.ros.ros_client import WorkerClient
 
-    start_worker("--assist", "external")
+    start_worker("--policy", "external")
     with WorkerClient(worker_id="w1", discover_timeout_s=20) as client:
         t0 = time.monotonic()
         with pytest.raises(RuntimeError, match=r"peers not connected within 1 s: waiting for .*cmd_vel"):
@@ -67,7 +67,7 @@ def test_missing_assistance_node_is_an_error_not_a_hang(start_worker):
 def test_node_going_silent_mid_episode_is_a_tick_timeout(start_worker, start_node):
     from sa_qd_worker.ros.ros_client import WorkerClient
 
-    start_worker("--assist", "external")
+    start_worker("--policy", "external")
     start_node("external_assist.py", "--ns", "/sa_qd/workers/w1", "--stop-after", "5", ready="ready")
     with WorkerClient(worker_id="w1", discover_timeout_s=20) as client:
         with pytest.raises(RuntimeError, match=r"tick 5: no input within 1 s: your node answered ticks 0-4, then "
@@ -108,7 +108,7 @@ def test_worker_sh_and_cli_help():
 
     root = Path(__file__).resolve().parents[2]
     out = subprocess.run([str(root / "scripts" / "worker.sh"), "--help"], capture_output=True, text=True, timeout=60)
-    assert out.returncode == 0 and "--assist" in out.stdout and "external" in out.stdout
+    assert out.returncode == 0 and "--policy" in out.stdout and "external" in out.stdout
     for cmd in ("replay", "live"):
         out = subprocess.run([str(root / ".venv" / "bin" / "sa-qd"), cmd, "--help"], capture_output=True, text=True,
                              timeout=60)

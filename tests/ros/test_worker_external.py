@@ -14,12 +14,12 @@ pytestmark = pytest.mark.ros
 
 
 def test_external_assistance_node_through_remapped_topics(start_worker, start_node):
-    """Worker --assist external; the external node publishes its command on /ext/robot_cmd and
+    """Worker --policy external; the external node publishes its command on /ext/robot_cmd and
     the worker is told so with ``--ros-args -r cmd_vel:=/ext/robot_cmd``."""
     from sa_qd_worker.ros.bag import read_messages
     from sa_qd_worker.ros.ros_client import WorkerClient
 
-    start_worker("--assist", "external", "--ros-args", "-r", "cmd_vel:=/ext/robot_cmd")
+    start_worker("--policy", "external", "--ros-args", "-r", "cmd_vel:=/ext/robot_cmd")
     start_node("external_assist.py", "--ns", "/sa_qd/workers/w1", "--ros-args", "-r", "cmd_vel:=/ext/robot_cmd",
                ready="ready")
     with WorkerClient(worker_id="w1", discover_timeout_s=20) as client:

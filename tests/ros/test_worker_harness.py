@@ -42,7 +42,7 @@ def test_one_pose_per_goal_and_stepping_record(start_worker, start_node, tmp_pat
     """The obstacle space's goal is one ``goals`` pose (its 3 grasp orientations on
     ``grasp_poses``); a clean sim-time episode's record: one command per tick; the bag says
     bit-identical and holds the record."""
-    start_worker("--assist", "external", "--contract", "standard")
+    start_worker("--policy", "external", "--contract", "standard")
     probe(start_node)
     res = call(SCENARIOS["obstacle"])
     assert res.ok, res.error
@@ -63,7 +63,7 @@ def test_two_publishers_fail_naming_the_other(ros_group, tmp_path, start_worker)
     and rosbags' AnyReader reads its ok: false result."""
     from sa_qd_worker.ros.bag import read_messages
 
-    start_worker("--assist", "external", "--contract", "standard")
+    start_worker("--policy", "external", "--contract", "standard")
     start_example(ros_group, tmp_path, NS, name="first")
     start_example(ros_group, tmp_path, NS, "-r", "__node:=second_copy", name="second")
     time.sleep(1.0)
@@ -81,7 +81,7 @@ def test_two_publishers_fail_naming_the_other(ros_group, tmp_path, start_worker)
 def test_node_that_dies_mid_episode_is_told_apart(start_worker, start_node):
     """A node that exits after 30 commands: "answered ticks 0-29, then stopped publishing (its
     publisher left the graph)"; a node that never sends: "no command ever arrived"."""
-    start_worker("--assist", "external", "--contract", "standard")
+    start_worker("--policy", "external", "--contract", "standard")
     probe(start_node, "--exit-after", "30")
     res = call(SCENARIOS["two_goals"])
     assert not res.ok
@@ -92,7 +92,7 @@ def test_node_that_dies_mid_episode_is_told_apart(start_worker, start_node):
 
 def test_wrong_message_type_is_named(start_worker, start_node):
     """A TwistStamped command where the worker expects Twist: the error names the type found."""
-    start_worker("--assist", "external", "--contract", "standard")
+    start_worker("--policy", "external", "--contract", "standard")
     probe(start_node, "--stamped")
     res = call(SCENARIOS["two_goals"], {"ready_timeout_s": 4})
     assert not res.ok
@@ -102,7 +102,7 @@ def test_wrong_message_type_is_named(start_worker, start_node):
 
 def test_off_tick_stamps_fail(start_worker, start_node):
     """TwistStamped commands stamped 10 ms after the tick they answer fail the evaluation."""
-    start_worker("--assist", "external", "--contract", "standard", "--robot-stamped")
+    start_worker("--policy", "external", "--contract", "standard", "--robot-stamped")
     probe(start_node, "--stamped", "--stamp-offset-ms", "10")
     res = call(SCENARIOS["two_goals"])
     assert not res.ok and "not on the tick it answers" in res.error, res.error
@@ -110,7 +110,7 @@ def test_off_tick_stamps_fail(start_worker, start_node):
 
 
 def test_stamped_on_tick_passes(start_worker, start_node):
-    start_worker("--assist", "external", "--contract", "standard", "--robot-stamped")
+    start_worker("--policy", "external", "--contract", "standard", "--robot-stamped")
     probe(start_node, "--stamped")
     res = call(SCENARIOS["obstacle"])
     assert res.ok, res.error
@@ -120,7 +120,7 @@ def test_stamped_on_tick_passes(start_worker, start_node):
 def test_slow_node_in_wall_clock_mode_is_counted(start_worker, start_node, tmp_path):
     """A node that sleeps 30 ms per 25 ms period, wall-clock stepping: the record counts the
     ticks without a command and the worker warns with the count."""
-    start_worker("--assist", "external", "--contract", "standard", "--stepping", "wall-clock")
+    start_worker("--policy", "external", "--contract", "standard", "--stepping", "wall-clock")
     probe(start_node, "--sleep-ms", "30", sim_time=False)
     res = call(SCENARIOS["obstacle"])
     assert res.ok, res.error
@@ -137,7 +137,7 @@ def test_late_node_and_restart(ros_group, start_worker, start_node, tmp_path):
     killed and restarted between evaluations serves the next one."""
     from sa_qd_worker.ros.ros_client import WorkerClient, make_request
 
-    start_worker("--assist", "external", "--contract", "standard")
+    start_worker("--policy", "external", "--contract", "standard")
     with WorkerClient(worker_id="w1", discover_timeout_s=30) as client:
         import threading
 
@@ -170,11 +170,11 @@ def test_compare_runs_pairs_runs_as_given(tmp_path):
     for d in (a, b):
         d.mkdir(parents=True)
         (d / "evaluations.jsonl").write_text(json.dumps({"id": 0, "params": [1.0], "outcome": "reached"}) + "\n")
-    out = subprocess.run([sys.executable, str(ROOT / "scripts" / "compare_runs.py"), str(a), str(b)],
+    out = subprocess.run([sys.executable, str(ROOT / "scripts" / "checks" / "compare_runs.py"), str(a), str(b)],
                          capture_output=True, text=True, timeout=60)
     assert out.returncode == 0 and "identical" in out.stdout, out.stdout
     (b / "evaluations.jsonl").write_text(json.dumps({"id": 0, "params": [1.0], "outcome": "timeout"}) + "\n")
-    out = subprocess.run([sys.executable, str(ROOT / "scripts" / "compare_runs.py"), str(a), str(b)],
+    out = subprocess.run([sys.executable, str(ROOT / "scripts" / "checks" / "compare_runs.py"), str(a), str(b)],
                          capture_output=True, text=True, timeout=60)
     assert out.returncode == 1 and "1 differ" in out.stdout, out.stdout
 
@@ -189,7 +189,7 @@ def test_two_user_inputs_fail_live_naming_both(ros_group, tmp_path):
                      cwd=str(ROOT))
     log = tmp_path / "live.log"
     live = ros_group.python("-m", "sa_qd_master.cli.main", "live", str(scenario), "--twist-topic", "/teleop/cmd_vel",
-                            "--ready-timeout", "5", "--bag-dir", str(tmp_path / "bags"), name="live",
+                            "--wait-timeout", "5", "--bag-dir", str(tmp_path / "bags"), name="live",
                             stdout=log.open("wb"), cwd=str(ROOT))
     assert live.wait(timeout=60) == 1, log.read_text()
     result = json.loads(log.read_text().strip().splitlines()[-1])
@@ -222,7 +222,7 @@ def test_node_restarted_right_before_a_request_keeps_tick_0(ros_group, start_wor
     """A node ended and restarted just before each request (the old one leaves the graph,
     the new one has as many endpoints): the arm sees new endpoint GIDs and lets the graph
     settle, so the first attempt gets every tick, tick 0 included."""
-    start_worker("--assist", "external", "--contract", "standard")
+    start_worker("--policy", "external", "--contract", "standard")
     node = probe(start_node)
     first = call(SCENARIOS["obstacle"])
     assert first.ok, first.error

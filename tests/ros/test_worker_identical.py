@@ -59,7 +59,7 @@ def test_ros_matches_in_process_separate_processes(start_worker):
     from sa_qd_worker.ros.ros_client import WorkerClient
     from sa_qd_worker.sim.episode import evaluate_scenario
 
-    start_worker("--nodes", "processes", "--assist", "blend-timid")
+    start_worker("--nodes", "processes", "--policy", "blend-timid")
     with WorkerClient(worker_id="w1", discover_timeout_s=20) as client:
         for policy, rate in (("", 40.0), ("ho", 20.0), ("blend-aggressive", 40.0)):
             ros = client.evaluate(SCENARIOS["two_goals"], policy=policy,

@@ -26,14 +26,14 @@ def test_registered_policy_over_ros_matches_in_process(ros_group, tmp_path, monk
 
     log = tmp_path / "worker.log"
     proc = ros_group.python("-c", LAUNCHER, "worker", "--id", "w1", "--bag-dir", str(tmp_path / "bags"),
-                            "--nodes", "inprocess", "--assist", ex.NAME,
+                            "--nodes", "inprocess", "--policy", ex.NAME,
                             name="worker-w1", stdout=log.open("wb"), cwd=str(ROOT))
     wait_for_line(log, proc, '{"event": "ready"', 60.0)
     ros_group.apply_to_current_process()
     monkeypatch.setitem(registry.POLICY_TABLE, ex.NAME, ex.ROW)  # the same row in this process
     with WorkerClient(worker_id="w1", discover_timeout_s=20) as client:
         for name, scenario in SCENARIOS.items():
-            for policy in ("", ex.NAME):  # the worker's default (--assist) and by name
+            for policy in ("", ex.NAME):  # the worker's default (--policy) and by name
                 ros = client.evaluate(scenario, policy=policy, options={"record": False}, timeout_s=60)
                 ref = evaluate_scenario(scenario, {"policy": ex.NAME})
                 diff = {k: (ros.get(k), ref[k]) for k in ref if k != "wall_time" and ros.get(k) != ref[k]}

@@ -1,6 +1,6 @@
 """The standard-message contract (docs/topics.md, "Plugging in your own node"): the
 third-party-style example node (examples/third_party_assist_node.py, plain rclpy, no sa-qd
-import), unmodified, driven by ``sa-qd worker --assist external --contract standard``."""
+import), unmodified, driven by ``sa-qd worker --policy external --contract standard``."""
 
 from __future__ import annotations
 
@@ -59,7 +59,7 @@ def test_example_node_sim_time_is_repeatable(ros_group, tmp_path, start_worker):
     from sa_qd_worker.ros.bag import read_messages
     from sa_qd_worker.ros.ros_client import WorkerClient
 
-    start_worker("--assist", "external", "--contract", "standard")
+    start_worker("--policy", "external", "--contract", "standard")
     start_example(ros_group, tmp_path, "/sa_qd/workers/w1")
     results = []
     with WorkerClient(worker_id="w1", discover_timeout_s=30) as client:
@@ -128,8 +128,8 @@ def test_stamped_topics_give_the_same_results(ros_group, tmp_path, start_worker)
     """TwistStamped in and out (``--user-stamped --robot-stamped``; the node's
     ``user_stamped``/``cmd_stamped``) evaluates exactly as Twist does."""
 
-    start_worker("--assist", "external", "--contract", "standard", worker_id="plain")
-    start_worker("--assist", "external", "--contract", "standard", "--user-stamped", "--robot-stamped",
+    start_worker("--policy", "external", "--contract", "standard", worker_id="plain")
+    start_worker("--policy", "external", "--contract", "standard", "--user-stamped", "--robot-stamped",
                  worker_id="stamped")
     start_example(ros_group, tmp_path, "/sa_qd/workers/plain", name="plain")
     start_example(ros_group, tmp_path, "/sa_qd/workers/stamped", "-p", "user_stamped:=true", "-p",
@@ -144,7 +144,7 @@ def test_rate_mismatch_names_the_silent_topic(ros_group, tmp_path, start_worker)
     naming the command topic and hinting at the rate."""
     from sa_qd_worker.ros.ros_client import WorkerClient
 
-    start_worker("--assist", "external", "--contract", "standard")
+    start_worker("--policy", "external", "--contract", "standard")
     start_example(ros_group, tmp_path, "/sa_qd/workers/w1", "-p", "rate_hz:=20.0")
     with WorkerClient(worker_id="w1", discover_timeout_s=30) as client:
         with pytest.raises(RuntimeError) as err:
@@ -160,7 +160,7 @@ def test_wall_clock_stepping_runs_and_says_so(ros_group, tmp_path, start_worker)
     says wall-clock and not bit-identical."""
     from sa_qd_worker.ros.ros_client import WorkerClient
 
-    start_worker("--assist", "external", "--contract", "standard", "--stepping", "wall-clock")
+    start_worker("--policy", "external", "--contract", "standard", "--stepping", "wall-clock")
     start_example(ros_group, tmp_path, "/sa_qd/workers/w1", sim_time=False)
     with WorkerClient(worker_id="w1", discover_timeout_s=30) as client:
         res = client.evaluate(SCENARIOS["two_goals"], options={"ready_timeout_s": 30}, timeout_s=240)
@@ -192,21 +192,22 @@ def test_tf2_msgs_type_hash_matches_jazzy():
 def test_search_finds_failures_of_the_example_node_repeatably(ros_group, tmp_path, start_worker):
     """A real ``sa-qd master`` search over ROS, one worker ``--contract standard`` driving the
     example node unmodified: it finds time-outs, and two runs of one seed give identical
-    evaluations (scripts/compare_runs.py)."""
-    start_worker("--assist", "external", "--contract", "standard", "--no-bags")
+    evaluations (scripts/checks/compare_runs.py)."""
+    start_worker("--policy", "external", "--contract", "standard", "--no-bags")
     start_example(ros_group, tmp_path, "/sa_qd/workers/w1")
     runs = []
     for name in ("a", "b"):
         out = tmp_path / name / "run"  # compare_runs.py pairs runs by folder name
-        proc = ros_group.python("-m", "sa_qd_master.cli.main", "master", "--out", str(out), "--quiet", "--no-plots",
-                                "--wait-workers", "1", "--wait-timeout", "60", "--algorithm", "map-elites",
+        proc = ros_group.python("-m", "sa_qd_master.cli.main", "master", "--out", str(out), "--no-progress",
+                                "--no-plots", "--wait-workers", "1", "--wait-timeout", "60",
+                                "--algorithm", "map-elites",
                                 "--space", "distance-rationality", "--goals", "2", "--evaluations", "30",
                                 "--seed", "5", "--policy", "external", "--set", "map_elites.n_init=10",
                                 name=f"master-{name}", cwd=str(ROOT))
         text, _ = proc.communicate(timeout=900)
         assert proc.returncode == 0, text.decode(errors="replace") if text else ""
         runs.append(out)
-    cmp = subprocess.run([sys.executable, str(ROOT / "scripts" / "compare_runs.py"), *map(str, runs)],
+    cmp = subprocess.run([sys.executable, str(ROOT / "scripts" / "checks" / "compare_runs.py"), *map(str, runs)],
                          capture_output=True, text=True, timeout=120)
     assert cmp.returncode == 0, cmp.stdout + cmp.stderr
     recs = [json.loads(line) for line in (runs[0] / "evaluations.jsonl").read_text().splitlines() if line.strip()]
@@ -221,7 +222,7 @@ def test_optional_belief_is_recorded_and_reported(start_worker, start_node):
     from sa_qd_worker.ros.bag import read_messages
     from sa_qd_worker.ros.ros_client import WorkerClient
 
-    start_worker("--assist", "external", "--contract", "standard")
+    start_worker("--policy", "external", "--contract", "standard")
     ns = "/sa_qd/workers/w1"
     start_node("standard_belief.py", "--belief", "0.25", "0.75", "--ros-args", "-r", f"__ns:={ns}",
                "-p", "use_sim_time:=true", "-r", f"/clock:={ns}/clock", ready="ready")
@@ -238,7 +239,7 @@ def test_node_without_sim_time_is_told_to_use_it(ros_group, tmp_path, start_work
     how to start it (use_sim_time, the /clock remap, or --stepping wall-clock)."""
     from sa_qd_worker.ros.ros_client import WorkerClient
 
-    start_worker("--assist", "external", "--contract", "standard")
+    start_worker("--policy", "external", "--contract", "standard")
     start_example(ros_group, tmp_path, "/sa_qd/workers/w1", sim_time=False)
     with WorkerClient(worker_id="w1", discover_timeout_s=30) as client:
         with pytest.raises(RuntimeError) as err:
@@ -252,8 +253,8 @@ def test_separate_processes_give_the_same_results(ros_group, tmp_path, start_wor
     """``--nodes processes`` (the simulated user in its own process, relaying through the arm)
     evaluates exactly as the default layout."""
 
-    start_worker("--assist", "external", "--contract", "standard", worker_id="inproc")
-    start_worker("--assist", "external", "--contract", "standard", "--nodes", "processes", worker_id="procs")
+    start_worker("--policy", "external", "--contract", "standard", worker_id="inproc")
+    start_worker("--policy", "external", "--contract", "standard", "--nodes", "processes", worker_id="procs")
     start_example(ros_group, tmp_path, "/sa_qd/workers/inproc", name="inproc")
     start_example(ros_group, tmp_path, "/sa_qd/workers/procs", name="procs")
     out = evaluate_on(("inproc", "procs"), SCENARIOS["obstacle"])
@@ -265,8 +266,8 @@ def test_faster_timer_is_called_once_per_step(ros_group, tmp_path, start_worker)
     """A 100 Hz timer at a 40 Hz control rate: rcl skips the missed periods, one command per
     step, so the results equal the 40 Hz node's."""
 
-    start_worker("--assist", "external", "--contract", "standard", worker_id="at40")
-    start_worker("--assist", "external", "--contract", "standard", worker_id="at100")
+    start_worker("--policy", "external", "--contract", "standard", worker_id="at40")
+    start_worker("--policy", "external", "--contract", "standard", worker_id="at100")
     start_example(ros_group, tmp_path, "/sa_qd/workers/at40", name="at40")
     start_example(ros_group, tmp_path, "/sa_qd/workers/at100", "-p", "rate_hz:=100.0", name="at100")
     out = evaluate_on(("at40", "at100"), SCENARIOS["two_goals"])

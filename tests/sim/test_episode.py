@@ -153,7 +153,7 @@ def test_evaluate_scenario_runs_and_reports_the_advance_rule():
         evaluate_scenario(sc.to_dict(), {"advance_rule": "near"})
 
 
-#: Three of the 41 random 2-goal scenarios (scripts/outcome_classes.py, seed 0) that end in a
+#: Three of the 41 random 2-goal scenarios (scripts/studies/outcome_classes.py, seed 0) that end in a
 #: deadlock time-out under the old proximity rule with ho, and reach the goal under both the
 #: default and the exact reference rule.
 OLD_RULE_DEADLOCKS = [
