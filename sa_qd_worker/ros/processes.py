@@ -1,11 +1,15 @@
 """Start and end ROS 2 processes hygienically.
 
+(In the package, not in tests/, because the package itself starts processes with it:
+``sa-qd worker --nodes processes`` (its human and assistance nodes) and the temporary worker
+of :mod:`.ros_client`; the tests and the scripts under ``scripts/`` use it too.)
+
 Every process started through a :class:`RosProcessGroup` gets
 ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` (unless the group is told otherwise), the
 group's ``ROS_DOMAIN_ID`` and a ``ROS_LOG_DIR`` of its own; :meth:`RosProcessGroup.stop`
 ends each one by its process id (SIGINT, then SIGTERM, then SIGKILL, to the process group
 it leads) and removes the Fast DDS shared-memory files that appeared while the group ran
-and that no live process still maps. Used by the tests, the self-check and the launchers.
+and that no live process still maps.
 """
 
 from __future__ import annotations
