@@ -216,3 +216,16 @@ def test_collision_layers_of_the_committed_obstacle_summaries(browser, tmp_path)
         assert [_marks(browser, i) for i in (0, 1)] == [sum(c == layer for c in cells) for cells in data]
     assert all(set(cells) <= {0, 1} for cells in data)  # every elite is in one of the two layers
     assert _errors(browser) == []
+
+
+def test_bench_explorer_prints_its_figures(pages):
+    """scripts/benchmarks/bench_explorer.py at a tiny size (one load and click) on the one-run page."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    bench = Path(__file__).resolve().parents[2] / "scripts" / "benchmarks" / "bench_explorer.py"
+    out = subprocess.run([sys.executable, str(bench), str(pages[0]), "--repeat", "1"], capture_output=True, text=True,
+                         timeout=300, check=True).stdout
+    assert "load (navigation start -> archives drawn): first (fresh browser)" in out
+    assert "click (mark -> panel with path drawn): median" in out and "console errors: 0" in out

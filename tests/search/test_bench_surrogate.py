@@ -1,4 +1,4 @@
-"""scripts/bench_surrogate.py at a tiny size, on a real (small) run directory."""
+"""scripts/benchmarks/bench_surrogate.py at a tiny size, on a real (small) run directory."""
 
 from __future__ import annotations
 
@@ -19,7 +19,8 @@ def test_bench_surrogate_prints_a_row_per_size(tmp_path):
                     "--algorithm", "random", "--space", "distance-variation", "--evaluations", "120", "--seed", "1",
                     "--rate", "10", "--out", str(run), "--no-progress", "--no-plots", *small],
                    check=True, timeout=600)
-    bench = [sys.executable, str(ROOT / "scripts" / "bench_surrogate.py"), str(run), "--rows", "50", "120"]
+    bench = [sys.executable, str(ROOT / "scripts" / "benchmarks" / "bench_surrogate.py"), str(run),
+             "--rows", "50", "120"]
     out = subprocess.run(bench, check=True, capture_output=True, text=True, timeout=600).stdout
     rows = [line.split() for line in out.splitlines() if line[:1].isdigit()]
     assert [r[0] for r in rows] == ["50", "120"]
