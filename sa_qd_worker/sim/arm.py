@@ -23,7 +23,7 @@ reference never leads the arm by more than ``MAX_POSITION_ERROR`` / ``MAX_ORIENT
 * ``mode="kinematic"``: ``q += qdot dt`` once per control tick (exact for a held ``qdot``,
   so physics substeps would change nothing; revolute joints clamped to their limits) and
   ``resetJointStatesMultiDof``; no ``stepSimulation``. Re-evaluating the Jacobian at every
-  240 Hz substep instead was measured (scripts/bench_arm.py) to cut the max tracking error
+  240 Hz substep instead was measured (scripts/benchmarks/bench_arm.py) to cut the max tracking error
   only from 0.026 to 0.018 mm (40 Hz control) at 6x the cost, so it is not done.
 * ``mode="dynamic"``: gravity on, ``VELOCITY_CONTROL`` motors with the URDF efforts
   (JACO2: 40, 80, 40, 20, 20, 20 N m) as maximum forces (held joints: position motors), ``round(dt * physics_hz)``
@@ -116,8 +116,11 @@ class JacoArm:
         physics_hz: physics rate [Hz] (dynamic mode: ``round(dt * physics_hz)`` substeps
             per control period), >= 1.
         robot: a :class:`~.robots.RobotSpec` or a name of :data:`~.robots.ROBOTS` (default jaco2).
+        start_position: (3,) [m, base frame] where the grasp point starts; default
+            ``frame.start_position()`` (an experiment elsewhere passes its own, e.g. the
+            3-D replica study).
     Raises:
-        ValueError: unknown ``mode``, ``robot`` or bad ``physics_hz``.
+        ValueError: unknown ``mode``, ``robot``, bad ``physics_hz`` or ``start_position``.
         RuntimeError: the robot does not load or the start pose could not be solved.
 
     Usage::
@@ -128,7 +131,8 @@ class JacoArm:
             pos, quat = arm.ee_pose()
     """
 
-    def __init__(self, *, mode: str = "kinematic", physics_hz: int = 240, robot: RobotSpec | str | None = None) -> None:
+    def __init__(self, *, mode: str = "kinematic", physics_hz: int = 240, robot: RobotSpec | str | None = None,
+                 start_position: np.ndarray | None = None) -> None:
         if mode not in MODES:
             raise ValueError(f"mode: expected one of {', '.join(MODES)}, got {mode!r}")
         if (
@@ -137,6 +141,11 @@ class JacoArm:
             or physics_hz < 1
         ):
             raise ValueError(f"physics_hz: expected an int >= 1, got {physics_hz!r}")
+        if start_position is not None:
+            start_position = np.array(start_position, dtype=np.float64)
+            if start_position.shape != (3,) or not np.all(np.isfinite(start_position)):
+                raise ValueError(f"start_position: expected 3 finite values [m], got {start_position.tolist()}")
+        self._start_position = start_position
         self._mode = mode
         self._physics_hz = int(physics_hz)
         self._spec = resolve_robot(robot)
@@ -204,7 +213,8 @@ class JacoArm:
     def _solve_start_pose(self) -> np.ndarray:
         """Joint angles (n,) [rad] putting the grasp point at the start pose (see :mod:`.start_pose`)."""
         return solve_start_pose(self._set_joint_state, self._ee_link_pose, self._jacobian,
-                                self._limited, self._lower, self._upper, seed=self._spec.home_joints)
+                                self._limited, self._lower, self._upper, seed=self._spec.home_joints,
+                                start_position=self._start_position)
 
     # ------------------------------------------------------------------ low level
     # Per-tick state is kept in Python floats (lists/tuples): on 3- and 6-vectors that is

@@ -2,7 +2,7 @@
 """Page size, first-open, later-open and click times of ``sa-qd explore`` pages in headless Chromium.
 
     .venv/bin/sa-qd explore RUN [RUN ...] --out x/
-    .venv/bin/python scripts/bench_explorer.py x/explore.html [y/explore.html ...] [--cold 3] [--repeat 3]
+    .venv/bin/python scripts/benchmarks/bench_explorer.py x/explore.html [y/explore.html ...] [--cold 3] [--repeat 3] \
         [--screenshots docs/results/figures]
 
 Open: the browser's navigation start to the first frame after the page's ready flag (every
