@@ -1,4 +1,4 @@
-"""scripts/random_coverage_anchor.py at a tiny size: its no-episode random search reproduces
+"""scripts/studies/random_coverage_anchor.py at a tiny size: its no-episode random search reproduces
 the committed episode trial's coverage (the script fails otherwise) and prints both regions."""
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ ROOT = Path(__file__).resolve().parents[2]
 
 
 def test_random_coverage_anchor_matches_the_committed_trial_and_prints_both_regions():
-    script = ROOT / "scripts" / "random_coverage_anchor.py"
+    script = ROOT / "scripts" / "studies" / "random_coverage_anchor.py"
     out = subprocess.run([sys.executable, str(script), "--trials", "1", "--evaluations", "1000"],
                          check=True, capture_output=True, text=True, timeout=600).stdout
     assert "seeds 0-0: equal to the committed episode trials' coverage at every checkpoint up to 1,000" in out
@@ -23,6 +23,6 @@ def test_random_coverage_anchor_matches_the_committed_trial_and_prints_both_regi
 
 
 def test_random_coverage_anchor_refuses_an_out_of_range_size():
-    script = ROOT / "scripts" / "random_coverage_anchor.py"
+    script = ROOT / "scripts" / "studies" / "random_coverage_anchor.py"
     proc = subprocess.run([sys.executable, str(script), "--trials", "0"], capture_output=True, text=True, timeout=120)
     assert proc.returncode == 2 and "--trials in [1, 100]" in proc.stderr

@@ -13,7 +13,7 @@ the script checks that and fails otherwise. In the lab's region (x [0.52, 0.68],
 0.18], ``BC_collab.tml``) it gives what sa-qd's random search would cover there, to set
 beside the lab's published random (22.3 / 30.9 / 40.9 / 47.9 % at 1k / 2k / 5k / 10k).
 
-Usage: scripts/random_coverage_anchor.py [--trials N] [--evaluations N]   (about a minute)
+Usage: scripts/studies/random_coverage_anchor.py [--trials N] [--evaluations N]   (about a minute)
 """
 
 from __future__ import annotations
@@ -31,7 +31,7 @@ from sa_qd_master.search.lab_region import lab_space
 from sa_qd_master.search.random_search import RandomSearch
 from sa_qd_master.search.spaces import BehaviourSpace, make_space
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 COMMITTED = ROOT / "results/paper-budget/table1/distance-variation-2g/random"
 CHECKPOINTS = (1000, 2000, 5000, 10000)
 LAB_RANDOM = {1000: 22.3, 2000: 30.9, 5000: 40.9, 10000: 47.9}  # shared/notes/surrogate-search.md
