@@ -27,8 +27,10 @@ import rclpy
 from geometry_msgs.msg import PoseStamped, Twist
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
+from rclpy.serialization import deserialize_message
 
 from sa_qd_assist.policies.registry import POLICY_NAMES, AssistancePolicy, make_policy
+from sa_qd_assist.ros import cdr
 from sa_qd_assist.ros import conversions as cv
 from sa_qd_assist.ros.ros_common import (
     LATCHED_QOS,
@@ -61,12 +63,13 @@ class AssistanceNode(Node):
         self._cmd_pub = publisher(self, Twist, "robot_cmd", LOCKSTEP_QOS)
         self._belief_pub = publisher(self, Belief, "belief", LOCKSTEP_QOS)
         subscription(self, Scene, "scene", self._on_scene, LATCHED_QOS)
-        subscription(self, PoseStamped, "ee_pose", self._on_pose, LOCKSTEP_QOS)
-        subscription(self, Twist, "user_cmd", self._on_user, LOCKSTEP_QOS)
+        # Raw: the per-tick messages are read and written as CDR bytes (sa_qd_assist.ros.cdr).
+        subscription(self, PoseStamped, "ee_pose", self._on_pose, LOCKSTEP_QOS, raw=True)
+        subscription(self, Twist, "user_cmd", self._on_user, LOCKSTEP_QOS, raw=True)
         self._policy: AssistancePolicy | None = None
         self._episode: int | None = None
         self._dt = 0.0
-        self._poses: deque[PoseStamped] = deque()
+        self._poses: deque[tuple[int, tuple[float, ...], tuple[float, ...]]] = deque()  # (stamp [ns], pos, quat)
         self._users: deque[np.ndarray] = deque()
         self._last_user = np.zeros(6)
         self._last_ns = -1
@@ -105,21 +108,27 @@ class AssistanceNode(Node):
         self._belief_pub.publish(cv.belief_msg(policy.belief, policy.alpha, episode=msg.episode,
                                                ns=cv.stamp_ns(msg), frame_id=self.frame_id))
 
-    def _on_pose(self, msg: PoseStamped) -> None:
+    def _on_pose(self, data: bytes) -> None:
         if self._policy is None:
             return
-        ns = cv.stamp_ns(msg)
+        pose = cdr.read_pose_stamped(data)
+        if pose is None:
+            msg = deserialize_message(data, PoseStamped)
+            pos, quat = cv.pose_from_msg(msg)
+            pose = (cv.stamp_ns(msg), tuple(pos.tolist()), tuple(quat.tolist()))
+        ns = pose[0]
         if (self._last_ns < 0 and ns != 0) or (self._last_ns >= 0 and ns <= self._last_ns):
             return  # a pose of an earlier episode
         self._last_ns = ns
         if self.mode == "live":
-            self._act(msg, self._last_user)
+            self._act(pose, self._last_user)
         else:
-            self._poses.append(msg)
+            self._poses.append(pose)
             self._drain()
 
-    def _on_user(self, msg: Twist) -> None:
-        twist = cv.twist_from_msg(msg)
+    def _on_user(self, data: bytes) -> None:
+        values = cdr.read_twist(data)
+        twist = cv.twist_from_msg(deserialize_message(data, Twist)) if values is None else np.array(values)
         self._last_user = twist
         if self.mode == "lockstep" and self._policy is not None:
             self._users.append(twist)
@@ -129,17 +138,19 @@ class AssistanceNode(Node):
         while self._poses and self._users:
             self._act(self._poses.popleft(), self._users.popleft())
 
-    def _act(self, pose: PoseStamped, user: np.ndarray) -> None:
-        pos, quat = cv.pose_from_msg(pose)
+    def _act(self, pose: tuple[int, tuple[float, ...], tuple[float, ...]], user: np.ndarray) -> None:
+        """Answer pose ``(stamp [ns], pos, quat)``: the robot twist and the belief (packed CDR)."""
+        ns, pos, quat = pose
         try:
-            robot = self._policy.act(pos, quat, user, self._dt)
-            cmd = cv.twist_msg(robot)
+            robot = self._policy.act(np.array(pos), np.array(quat), user, self._dt)
+            cmd = cdr.twist(cv.twist_values(robot))
         except ValueError as exc:
             self.get_logger().error(f"episode {self._episode}: policy failed: {exc}")
             return
         self._cmd_pub.publish(cmd)
-        self._belief_pub.publish(cv.belief_msg(self._policy.belief, self._policy.alpha, episode=self._episode,
-                                               ns=cv.stamp_ns(pose), frame_id=self.frame_id))
+        probs, confidence, alpha = cv.belief_fields(self._policy.belief, self._policy.alpha)
+        self._belief_pub.publish(cdr.belief(probs, confidence, alpha, episode=self._episode, ns=ns,
+                                            frame_id=self.frame_id))
 
 
 def main(args: list[str] | None = None) -> int:

@@ -28,6 +28,7 @@ from sa_qd_msgs import msg as sa_msg
 __all__ = [
     "BASE_FRAME",
     "RESULT_KEYS",
+    "belief_fields",
     "belief_from_msg",
     "belief_msg",
     "clock_msg",
@@ -48,6 +49,7 @@ __all__ = [
     "time_ns",
     "twist_from_msg",
     "twist_msg",
+    "twist_values",
 ]
 
 #: Default frame_id of every stamped message (the robot base frame).
@@ -89,8 +91,8 @@ def clock_msg(ns: int) -> Clock:
 
 
 # --- twist / pose / joints ------------------------------------------------------------------
-def twist_msg(twist: np.ndarray) -> Twist:
-    """(6,) twist [m/s, rad/s] -> ``geometry_msgs/Twist``.
+def twist_values(twist: np.ndarray) -> list[float]:
+    """(6,) twist [m/s, rad/s] -> its 6 Python floats, checked.
 
     Raises:
         ValueError: not a finite (6,) array.
@@ -98,6 +100,16 @@ def twist_msg(twist: np.ndarray) -> Twist:
     v = np.asarray(twist, dtype=np.float64)
     if v.shape != (6,) or not np.all(np.isfinite(v)):
         raise ValueError(f"twist: expected a finite (6,) array, got {v.tolist()}")
+    return v.tolist()
+
+
+def twist_msg(twist: np.ndarray) -> Twist:
+    """(6,) twist [m/s, rad/s] -> ``geometry_msgs/Twist``.
+
+    Raises:
+        ValueError: not a finite (6,) array.
+    """
+    v = twist_values(twist)
     m = Twist()
     m.linear.x, m.linear.y, m.linear.z = float(v[0]), float(v[1]), float(v[2])
     m.angular.x, m.angular.y, m.angular.z = float(v[3]), float(v[4]), float(v[5])
@@ -204,19 +216,25 @@ def belief_msg(probabilities: np.ndarray, alpha: float, *, episode: int, ns: int
 
     ``confidence`` = top probability minus the second one (1 with a single goal).
     """
-    p = np.asarray(probabilities, dtype=np.float64).reshape(-1)
     m = sa_msg.Belief()
     m.header.stamp = ns_to_time(ns)
     m.header.frame_id = frame_id
     m.episode = int(episode)
-    m.probabilities = p.tolist()
+    m.probabilities, m.confidence, m.blend_alpha = belief_fields(probabilities, alpha)
+    return m
+
+
+def belief_fields(probabilities: np.ndarray, alpha: float | None) -> tuple[list[float], float, float]:
+    """A ``Belief``'s (probabilities, confidence, blend_alpha) from a policy's belief (n,) and
+    blending alpha (None or nan for HO): confidence = top probability minus the second one
+    (1 with a single goal)."""
+    p = np.asarray(probabilities, dtype=np.float64).reshape(-1)
     if p.size >= 2:
         top = np.sort(p)[::-1]
-        m.confidence = float(top[0] - top[1])
+        confidence = float(top[0] - top[1])
     else:
-        m.confidence = 1.0
-    m.blend_alpha = float(alpha) if alpha is not None else math.nan
-    return m
+        confidence = 1.0
+    return p.tolist(), confidence, float(alpha) if alpha is not None else math.nan
 
 
 def belief_from_msg(m: sa_msg.Belief) -> tuple[np.ndarray, float]:

@@ -42,6 +42,7 @@ from rclpy.node import Node
 from rclpy.serialization import deserialize_message
 
 from sa_qd_assist.core.scenario import Scenario
+from sa_qd_assist.ros import cdr
 from sa_qd_assist.ros import conversions as cv
 from sa_qd_assist.ros.ros_common import (
     LOCKSTEP_QOS,
@@ -377,16 +378,16 @@ class ArmNode(Node):
         if self._state != "running":
             return
         self.out.record("robot_cmd", data)
-        msg = deserialize_message(data, self._robot_cls)
+        stamp, twist = _read_stamped(data) if self._robot_cls is TwistStamped else (None, _read_twist(data))
         lockstep = self._cfg.lockstep
         queued = lockstep and "robot" not in self._inputs.missing()  # a 2nd one this period: for a later tick
         tick_ns = self._t0_ns + self.out.now_ns
-        off = self._robot_cls is TwistStamped and off_tick(cv.stamp_ns(msg), tick_ns, self._period_ns, lockstep)
+        off = stamp is not None and off_tick(stamp, tick_ns, self._period_ns, lockstep)
         self.stepping.command(self._ep.tick, late=off, extra=queued)
         if off and lockstep:
-            self._fail_stepping(off_tick_error(self._ep.tick, cv.stamp_ns(msg), tick_ns, self._period_ns, self._topic))
+            self._fail_stepping(off_tick_error(self._ep.tick, stamp, tick_ns, self._period_ns, self._topic))
             return
-        self._inputs.push_robot(cv.twist_from_msg(msg.twist if self._robot_cls is TwistStamped else msg))
+        self._inputs.push_robot(twist)
         if lockstep:
             self._try_step()
 
@@ -397,7 +398,7 @@ class ArmNode(Node):
             self._on_user_sim(data)
             return
         self.out.record("user_cmd", data)
-        twist = cv.twist_from_msg(deserialize_message(data, Twist))
+        twist = _read_twist(data)
         if self._state == "running" or not self._cfg.lockstep:
             self._inputs.push_user(twist)
             if self._cfg.lockstep:
@@ -410,10 +411,11 @@ class ArmNode(Node):
         if self._state != "running":
             return
         self.out.record("user_sim", data)
-        twist = cv.twist_from_msg(deserialize_message(data, Twist))
+        twist = _read_twist(data)
         stamp = self._t0_ns + self.out.now_ns
-        self.out.publish("user_cmd", cv.twist_stamped_msg(twist, stamp, self.frame_id) if self.user_stamped
-                         else cv.twist_msg(twist))
+        values = cv.twist_values(twist)
+        self.out.publish_raw("user_cmd", cdr.twist_stamped(values, stamp, self.frame_id) if self.user_stamped
+                             else cdr.twist(values))
         self._inputs.push_user(twist)
         if self._cfg.lockstep:
             self.out.clock(stamp + self._period_ns)
@@ -425,15 +427,14 @@ class ArmNode(Node):
         if self.standard:  # optional: recorded, the latest one is the result's belief
             if self._state == "running":
                 self.out.record("belief", data)
-                self._last_belief, _ = cv.belief_from_msg(deserialize_message(data, Belief))
+                self._last_belief = _read_belief(data)[2]
                 if self._viz is not None:
                     self._viz.belief(self.out.now_ns, self._last_belief)
             return
-        msg = deserialize_message(data, Belief)
-        if msg.episode != self._episode_id:
+        stamp, episode, probs = _read_belief(data)
+        if episode != self._episode_id:
             return  # a stale belief of an earlier episode
         self.out.record("belief", data)
-        probs, _ = cv.belief_from_msg(msg)
         if self._viz is not None:
             self._viz.belief(self.out.now_ns, probs)
         if self._state == "handshake":
@@ -441,7 +442,7 @@ class ArmNode(Node):
                 self._ready = True
                 self._maybe_start()
             return
-        self._inputs.push_belief(probs, cv.stamp_ns(msg))
+        self._inputs.push_belief(probs, stamp)
         if self._cfg.lockstep:
             self._try_step()
 
@@ -454,6 +455,32 @@ class ArmNode(Node):
         self.out.record("episode_ack", data)
         self._acked = True
         self._maybe_start()
+
+
+def _read_twist(data: bytes) -> np.ndarray:
+    """(6,) float64 of a Twist's CDR bytes (rclpy's deserializer for a form cdr does not read)."""
+    values = cdr.read_twist(data)
+    if values is None:
+        return cv.twist_from_msg(deserialize_message(data, Twist))
+    return np.array(values, dtype=np.float64)
+
+
+def _read_stamped(data: bytes) -> tuple[int, np.ndarray]:
+    """(stamp [ns], (6,) float64) of a TwistStamped's CDR bytes."""
+    got = cdr.read_twist_stamped(data)
+    if got is None:
+        msg = deserialize_message(data, TwistStamped)
+        return cv.stamp_ns(msg), cv.twist_from_msg(msg.twist)
+    return got[0], np.array(got[1], dtype=np.float64)
+
+
+def _read_belief(data: bytes) -> tuple[int, int, np.ndarray]:
+    """(stamp [ns], episode, probabilities (n,) float64) of a Belief's CDR bytes."""
+    got = cdr.read_belief(data)
+    if got is None:
+        msg = deserialize_message(data, Belief)
+        return cv.stamp_ns(msg), msg.episode, cv.belief_from_msg(msg)[0]
+    return got[0], got[1], np.array(got[2], dtype=np.float64)
 
 
 def main(args: list[str] | None = None) -> int:

@@ -14,10 +14,11 @@ from typing import Any
 from rclpy.node import Node
 from rclpy.serialization import serialize_message
 
+from sa_qd_assist.ros import cdr
 from sa_qd_assist.ros import conversions as cv
 from sa_qd_assist.ros.ros_common import LATCHED_QOS, LOCKSTEP_QOS, publisher
 from sa_qd_msgs.msg import EpisodeStart
-from sa_qd_worker.ros.bag import joint_state_cdr, msgtype_name
+from sa_qd_worker.ros.bag import msgtype_name
 
 __all__ = ["ArmOutputs"]
 
@@ -79,15 +80,17 @@ class ArmOutputs:
     def clock(self, stamp_ns: int) -> None:
         """Publish ``clock`` at sim time ``stamp_ns`` [ns]."""
         self.clock_ns = stamp_ns
-        self.publish("clock", cv.clock_msg(stamp_ns))
+        self.publish_raw("clock", cdr.clock(stamp_ns))
 
     def joint_states(self, obs: Any, stamp_ns: int) -> None:
-        """``joint_states`` of observation ``obs`` stamped ``stamp_ns`` (bag: rosbags' CDR)."""
+        """``joint_states`` of observation ``obs`` stamped ``stamp_ns`` (the bag gets the form
+        rosbags reads: :func:`sa_qd_assist.ros.cdr.joint_state`)."""
         if not self.joint_names:
             return
-        msg = cv.joint_state_msg(self.joint_names, obs.q, obs.qd, stamp_ns, self.frame_id)
-        bag = None if self.rec is None else joint_state_cdr(self.joint_names, obs.q, obs.qd, stamp_ns, self.frame_id)
-        self.publish("joint_states", msg, bag)
+        wire, bag = cdr.joint_state(self.joint_names, obs.q.tolist(), obs.qd.tolist(), stamp_ns, self.frame_id)
+        self.pubs["joint_states"].publish(wire)
+        if self.rec is not None:
+            self.rec.write(self.topics["joint_states"][0], self.now_ns, bag)
 
     def observation(self, obs: Any, now_ns: int, stamp_ns: int, *, with_clock: bool, viz: Any, arm: Any) -> None:
         """One tick's observation ``obs`` at sim time ``now_ns`` (bag), stamped ``stamp_ns``:
@@ -102,7 +105,8 @@ class ArmOutputs:
             from sa_qd_worker.ros.viz import tf_cdr
 
             self.live_tf["tf"].publish(tf_cdr(arm, stamp_ns, self.frame_id))
-        self.publish("ee_pose", cv.pose_msg(obs.ee_pos, obs.ee_quat, stamp_ns, self.frame_id))
+        self.publish_raw("ee_pose", cdr.pose_stamped(obs.ee_pos.tolist(), obs.ee_quat.tolist(), stamp_ns,
+                                                     self.frame_id))
 
     def announce(self, episode_id: int, scenario: Any, config: Any, ep: Any, t0_ns: int, *, standard: bool) -> None:
         """The latched start of an episode: ``episode_start``, then the sa-qd contract's

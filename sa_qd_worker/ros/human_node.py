@@ -13,14 +13,18 @@ Run alone: ``python -m sa_qd_worker.ros.human_node --ros-args -r __ns:=/sa_qd/wo
 
 from __future__ import annotations
 
+import math
 import sys
 from typing import Any
 
+import numpy as np
 import rclpy
 from geometry_msgs.msg import PoseStamped, Twist
 from rclpy.node import Node
+from rclpy.serialization import deserialize_message
 
 from sa_qd_assist.core.scenario import Scenario, ScenarioError, build_scene
+from sa_qd_assist.ros import cdr
 from sa_qd_assist.ros import conversions as cv
 from sa_qd_assist.ros.ros_common import (
     LATCHED_QOS,
@@ -45,7 +49,7 @@ class HumanNode(Node):
         self._cmd_pub = publisher(self, Twist, "user_sim" if relayed else "user_cmd", LOCKSTEP_QOS)
         self._ack_pub = publisher(self, EpisodeAck, "episode_ack", LOCKSTEP_QOS)
         subscription(self, EpisodeStart, "episode_start", self._on_start, LATCHED_QOS)
-        subscription(self, PoseStamped, "ee_pose", self._on_pose, LOCKSTEP_QOS)
+        subscription(self, PoseStamped, "ee_pose", self._on_pose, LOCKSTEP_QOS, raw=True)
         self._human: SimulatedHuman | None = None
         self._episode: int | None = None
         self._last_ns = -1
@@ -68,15 +72,23 @@ class HumanNode(Node):
         ack = EpisodeAck(header=msg.header, episode=msg.episode, node=self.get_fully_qualified_name())
         self._ack_pub.publish(ack)
 
-    def _on_pose(self, msg: PoseStamped) -> None:
+    def _on_pose(self, data: bytes) -> None:
+        """A pose (CDR bytes): publish the user's twist for it (packed, :mod:`~sa_qd_assist.ros.cdr`)."""
         if self._human is None:
             return
-        ns = cv.stamp_ns(msg)
+        got = cdr.read_pose_stamped(data)
+        if got is None:
+            msg = deserialize_message(data, PoseStamped)
+            got = (cv.stamp_ns(msg), tuple(cv.pose_from_msg(msg)[0].tolist()), ())
+        ns, pos, _ = got
         if (self._last_ns < 0 and ns != self._start_ns) or (self._last_ns >= 0 and ns <= self._last_ns):
             return  # a pose of an earlier episode
         self._last_ns = ns
-        pos, _ = cv.pose_from_msg(msg)
-        self._cmd_pub.publish(cv.twist_msg(self._human.act(pos)))
+        if all(map(math.isfinite, pos)):  # SimulatedHuman.act's check, then what it computes
+            twist = self._human.command(pos[0], pos[1])
+        else:
+            twist = self._human.act(np.array(pos))  # raises its error
+        self._cmd_pub.publish(cdr.twist(twist))
 
 
 def main(args: list[str] | None = None) -> int:
