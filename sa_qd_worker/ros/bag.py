@@ -118,7 +118,9 @@ def typestore():
 class _LibYaml:
     """Stand-in for ruamel's ``YAML(typ='safe')`` inside rosbags' writer: PyYAML's libyaml
     emitter writes the same block-style YAML about 10x faster (measured: the metadata and
-    QoS dumps were ~55 of the ~60 ms a bag cost; see docs/topics.md)."""
+    QoS dumps were ~55 of the ~60 ms a bag cost; see docs/topics.md), and :func:`_dumper`
+    represents and resolves its plain scalars faster still (the same text, tested). A topic's
+    QoS profiles (a list, a few distinct ones per process) are dumped once each."""
 
     def __init__(self, typ: str = "safe", **_: Any) -> None:
         self.default_flow_style = False
@@ -126,8 +128,57 @@ class _LibYaml:
     def dump(self, data: Any, stream: Any) -> None:
         import yaml
 
-        yaml.dump(data, stream, Dumper=getattr(yaml, "CSafeDumper", yaml.SafeDumper),
-                  default_flow_style=self.default_flow_style, sort_keys=False, allow_unicode=True)
+        key = (repr(data), self.default_flow_style) if isinstance(data, list) else None
+        text = _DUMPED.get(key) if key is not None else None
+        if text is None:
+            text = yaml.dump(data, Dumper=_dumper(), default_flow_style=self.default_flow_style, sort_keys=False,
+                             allow_unicode=True)
+            if key is not None and len(_DUMPED) < 64:
+                _DUMPED[key] = text
+        stream.write(text)
+
+
+#: repr of a dumped list -> its YAML text (see _LibYaml.dump).
+_DUMPED: dict[tuple[str, bool], str] = {}
+
+
+@functools.cache
+def _dumper() -> type:
+    """PyYAML's (C) safe dumper, with its str / int / bool / None scalars represented directly
+    (the nodes SafeRepresenter makes for them) and the implicit-tag resolution of a scalar
+    memoised (a function of the value alone): the same text, a fraction of the Python calls
+    (a bag's metadata is ~1,400 scalars, most of them repeated per topic)."""
+    import yaml
+    from yaml.nodes import ScalarNode
+
+    base = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
+    resolved: dict[tuple[str, tuple[bool, bool]], str] = {}
+
+    class Dumper(base):  # type: ignore[misc, valid-type]
+        def represent_data(self, data: Any) -> Any:
+            kind = type(data)
+            if kind is str:
+                return ScalarNode("tag:yaml.org,2002:str", data)
+            if kind is bool:
+                return ScalarNode("tag:yaml.org,2002:bool", "true" if data else "false")
+            if kind is int:
+                return ScalarNode("tag:yaml.org,2002:int", str(data))
+            if data is None:
+                return ScalarNode("tag:yaml.org,2002:null", "null")
+            return super().represent_data(data)
+
+        def resolve(self, kind: Any, value: Any, implicit: Any) -> str:
+            if kind is not ScalarNode:
+                return super().resolve(kind, value, implicit)
+            key = (value, tuple(implicit))
+            tag = resolved.get(key)
+            if tag is None:
+                tag = resolved[key] = super().resolve(kind, value, implicit)
+                if len(resolved) > 100_000:
+                    resolved.clear()
+            return tag
+
+    return Dumper
 
 
 @contextlib.contextmanager

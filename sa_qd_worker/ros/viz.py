@@ -29,6 +29,7 @@ simulation and the scenario; the wall clock only enters the bag's log times.
 
 from __future__ import annotations
 
+import functools
 import struct
 from collections.abc import Sequence
 from typing import Any
@@ -119,27 +120,49 @@ class _Msgs:
             mesh_use_embedded_materials=False)
 
 
-def _cdr_string(buf: bytearray, text: str) -> None:
-    data = text.encode() + b"\0"
-    buf += b"\0" * (-(len(buf) - 4) % 4)
-    buf += struct.pack("<I", len(data)) + data
-
-
 def tf_message_cdr(ns: int, transforms: Sequence[tuple[str, str, Sequence[float], Sequence[float]]]) -> bytes:
     """CDR bytes of a ``tf2_msgs/TFMessage`` of ``(parent, child, (x, y, z), (x, y, z, w))``
     transforms stamped ``ns`` [ns], packed directly (the same bytes as rosbags'
-    ``serialize_cdr``, tested; 5x faster, and ``/tf`` is written every tick)."""
+    ``serialize_cdr``, tested; ``/tf`` is written every tick): one ``struct`` per list of
+    frames (:func:`_tf_layout`), so one pack call per message."""
     sec, nanosec = divmod(int(ns), 1_000_000_000)
-    buf = bytearray(b"\x00\x01\x00\x00")
-    buf += struct.pack("<I", len(transforms))
-    for parent, child, pos, quat in transforms:
-        buf += b"\0" * (-(len(buf) - 4) % 4)
-        buf += struct.pack("<iI", sec, nanosec)
-        _cdr_string(buf, parent)
-        _cdr_string(buf, child)
-        buf += b"\0" * (-(len(buf) - 4) % 8)
-        buf += struct.pack("<7d", pos[0], pos[1], pos[2], quat[0], quat[1], quat[2], quat[3])
-    return bytes(buf)
+    layout, names = _tf_layout(tuple((parent, child) for parent, child, _, _ in transforms))
+    args: list[Any] = [b"\x00\x01\x00\x00", len(transforms)]
+    for (_, _, pos, quat), frames in zip(transforms, names, strict=True):
+        args += (sec, nanosec, *frames, pos[0], pos[1], pos[2], quat[0], quat[1], quat[2], quat[3])
+    return layout.pack(*args)
+
+
+@functools.lru_cache(maxsize=64)
+def _tf_layout(frames: tuple[tuple[str, str], ...]) -> tuple[struct.Struct, list[tuple[int, bytes, int, bytes]]]:
+    """The ``struct`` of a TFMessage whose transforms go between ``frames`` ((parent, child),
+    ...), and per transform the (length, NUL-terminated bytes) of its two frame names. CDR
+    alignment counts from the end of the 4-byte encapsulation header."""
+    fmt, off = ["<4sI"], 4
+
+    def align(n: int) -> None:
+        nonlocal off
+        if -off % n:
+            fmt.append(f"{-off % n}x")
+            off += -off % n
+
+    names = []
+    for parent, child in frames:
+        align(4)
+        fmt.append("iI")
+        off += 8
+        row: list[Any] = []
+        for name in (parent, child):
+            data = name.encode() + b"\0"
+            align(4)
+            fmt.append(f"I{len(data)}s")
+            off += 4 + len(data)
+            row += (len(data), data)
+        align(8)
+        fmt.append("7d")
+        off += 56
+        names.append(tuple(row))
+    return struct.Struct("".join(fmt)), names
 
 
 def _approach(quat: Sequence[float]) -> np.ndarray:
@@ -184,8 +207,7 @@ class VizRecorder:
         """Write ``/tf_static``, ``/robot_description`` and the full marker set at sim time ``ns``."""
         m, stamp = self.m, ns + self.offset_ns
         self.rec.write(self.topics["tf_static"], ns, tf_static_cdr(self.arm, stamp, self.frame_id, m))
-        self.rec.write(self.topics["robot_description"], ns,
-                       m.cdr(m.String(data=visual_urdf()), VIZ_TOPICS["robot_description"][1]))
+        self.rec.write(self.topics["robot_description"], ns, _robot_description_cdr())
         n = self.scene.n_goals
         probs = [1.0 / n] * n if belief is None else [float(p) for p in belief]
         markers = self._scene_markers(stamp) + self._belief_markers(stamp, probs)
@@ -286,6 +308,13 @@ def objects_cdr(scene: Any, stamp_ns: int, frame_id: str = "base_link") -> bytes
         out.append(m.marker(stamp_ns, frame_id, "obstacle", 0, M.SPHERE, pos=scene.obstacle_center,
                             scale=(d, d, d), rgba=(0.9, 0.15, 0.1, 0.6)))
     return m.cdr(m.MarkerArray(markers=out), VIZ_TOPICS["markers"][1])
+
+
+@functools.cache
+def _robot_description_cdr() -> bytes:
+    """CDR of the ``/robot_description`` String (the visual URDF, the same every episode)."""
+    m = _msgs()
+    return m.cdr(m.String(data=visual_urdf()), VIZ_TOPICS["robot_description"][1])
 
 
 _MSGS: _Msgs | None = None

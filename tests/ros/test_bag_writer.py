@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import io
+
 import pytest
 
 from sa_qd_assist.ros import conversions as cv
@@ -69,3 +71,42 @@ def test_zstd_is_smaller(tmp_path):
     assert a.size_bytes < b.size_bytes
     with pytest.raises(ValueError, match="compression"):
         BagRecorder(tmp_path / "x", start_wall_ns=0, compression="lz4")
+
+
+def test_metadata_yaml_is_pyyamls(tmp_path):
+    """The bag's YAML (metadata.yaml, the QoS profiles) is the text PyYAML's safe dumper
+    writes for the same data: plain scalars of every kind a metadata holds (strings that
+    need quotes, JSON, multi-line, unicode, ints, bools, None), containers and aliases."""
+    import random
+
+    import yaml
+
+    from sa_qd_worker.ros.bag import _dumper, _LibYaml
+
+    words = ["a", "true", "no", "null", "~", "1", "1.5", "0x10", "-", "- x", "a: b", "#x", "'q'", '"dq"', "{j}",
+             "/sa_qd/workers/w1/ee_pose", "RIHS01_" + "ab" * 32, "é ü", "line\nbreak", " lead", "trail ", "",
+             "x" * 150, '{"goals": [[0.05, 0.1]], "human_goal": 0, "obstacle": null}', "2001-12-14", "yes", "1e5",
+             ".inf", "<<", "%x", "@x", "!x", "&x", "*x", "|", ">", "?", ":"]
+    rng = random.Random(3)
+
+    def value(depth: int = 0):
+        k = rng.random()
+        if depth > 3 or k < 0.4:
+            return rng.choice([rng.choice(words), rng.randrange(-10**12, 10**12), rng.random() < 0.5, None])
+        if k < 0.7:
+            return [value(depth + 1) for _ in range(rng.randrange(0, 4))]
+        return {rng.choice(words): value(depth + 1) for _ in range(rng.randrange(0, 4))}
+
+    shared = {"a": 1}
+    samples = [value() for _ in range(1500)] + [{"p": shared, "q": shared, "l": [shared, shared]}]
+    rec = _write(tmp_path / "bag")
+    rec.close()
+    samples.append(yaml.safe_load((tmp_path / "bag" / "metadata.yaml").read_text()))
+    ref = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
+    for data in samples:
+        text = yaml.dump(data, Dumper=ref, default_flow_style=False, sort_keys=False, allow_unicode=True)
+        assert yaml.dump(data, Dumper=_dumper(), default_flow_style=False, sort_keys=False, allow_unicode=True) == text
+        for _ in range(2):  # the second time from the memo (lists)
+            out = io.StringIO()
+            _LibYaml().dump(data, out)
+            assert out.getvalue() == text
