@@ -27,11 +27,11 @@ import rclpy
 from geometry_msgs.msg import PoseStamped, Twist
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
-from rclpy.serialization import deserialize_message
 
 from sa_qd_assist.policies.registry import POLICY_NAMES, AssistancePolicy, make_policy
 from sa_qd_assist.ros import cdr
 from sa_qd_assist.ros import conversions as cv
+from sa_qd_assist.ros import raw_messages as raw
 from sa_qd_assist.ros.ros_common import (
     LATCHED_QOS,
     LOCKSTEP_QOS,
@@ -111,11 +111,7 @@ class AssistanceNode(Node):
     def _on_pose(self, data: bytes) -> None:
         if self._policy is None:
             return
-        pose = cdr.read_pose_stamped(data)
-        if pose is None:
-            msg = deserialize_message(data, PoseStamped)
-            pos, quat = cv.pose_from_msg(msg)
-            pose = (cv.stamp_ns(msg), tuple(pos.tolist()), tuple(quat.tolist()))
+        pose = raw.pose_stamped(data)
         ns = pose[0]
         if (self._last_ns < 0 and ns != 0) or (self._last_ns >= 0 and ns <= self._last_ns):
             return  # a pose of an earlier episode
@@ -127,8 +123,7 @@ class AssistanceNode(Node):
             self._drain()
 
     def _on_user(self, data: bytes) -> None:
-        values = cdr.read_twist(data)
-        twist = cv.twist_from_msg(deserialize_message(data, Twist)) if values is None else np.array(values)
+        twist = raw.twist(data)
         self._last_user = twist
         if self.mode == "lockstep" and self._policy is not None:
             self._users.append(twist)

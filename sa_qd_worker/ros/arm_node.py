@@ -44,13 +44,14 @@ from rclpy.serialization import deserialize_message
 from sa_qd_assist.core.scenario import Scenario
 from sa_qd_assist.ros import cdr
 from sa_qd_assist.ros import conversions as cv
+from sa_qd_assist.ros import raw_messages as raw
 from sa_qd_assist.ros.ros_common import (
     LOCKSTEP_QOS,
     spin_until_shutdown,
     steady_clock,
     subscription,
 )
-from sa_qd_msgs.msg import Belief, EpisodeAck
+from sa_qd_msgs.msg import EpisodeAck
 from sa_qd_worker.ros.arm_outputs import ArmOutputs
 from sa_qd_worker.ros.bag import msgtype_name
 from sa_qd_worker.ros.episode_contract import (
@@ -378,7 +379,7 @@ class ArmNode(Node):
         if self._state != "running":
             return
         self.out.record("robot_cmd", data)
-        stamp, twist = _read_stamped(data) if self._robot_cls is TwistStamped else (None, _read_twist(data))
+        stamp, twist = raw.twist_stamped(data) if self._robot_cls is TwistStamped else (None, raw.twist(data))
         lockstep = self._cfg.lockstep
         queued = lockstep and "robot" not in self._inputs.missing()  # a 2nd one this period: for a later tick
         tick_ns = self._t0_ns + self.out.now_ns
@@ -398,7 +399,7 @@ class ArmNode(Node):
             self._on_user_sim(data)
             return
         self.out.record("user_cmd", data)
-        twist = _read_twist(data)
+        twist = raw.twist(data)
         if self._state == "running" or not self._cfg.lockstep:
             self._inputs.push_user(twist)
             if self._cfg.lockstep:
@@ -411,7 +412,7 @@ class ArmNode(Node):
         if self._state != "running":
             return
         self.out.record("user_sim", data)
-        twist = _read_twist(data)
+        twist = raw.twist(data)
         stamp = self._t0_ns + self.out.now_ns
         values = cv.twist_values(twist)
         self.out.publish_raw("user_cmd", cdr.twist_stamped(values, stamp, self.frame_id) if self.user_stamped
@@ -427,11 +428,11 @@ class ArmNode(Node):
         if self.standard:  # optional: recorded, the latest one is the result's belief
             if self._state == "running":
                 self.out.record("belief", data)
-                self._last_belief = _read_belief(data)[2]
+                self._last_belief = raw.belief(data)[2]
                 if self._viz is not None:
                     self._viz.belief(self.out.now_ns, self._last_belief)
             return
-        stamp, episode, probs = _read_belief(data)
+        stamp, episode, probs = raw.belief(data)
         if episode != self._episode_id:
             return  # a stale belief of an earlier episode
         self.out.record("belief", data)
@@ -455,32 +456,6 @@ class ArmNode(Node):
         self.out.record("episode_ack", data)
         self._acked = True
         self._maybe_start()
-
-
-def _read_twist(data: bytes) -> np.ndarray:
-    """(6,) float64 of a Twist's CDR bytes (rclpy's deserializer for a form cdr does not read)."""
-    values = cdr.read_twist(data)
-    if values is None:
-        return cv.twist_from_msg(deserialize_message(data, Twist))
-    return np.array(values, dtype=np.float64)
-
-
-def _read_stamped(data: bytes) -> tuple[int, np.ndarray]:
-    """(stamp [ns], (6,) float64) of a TwistStamped's CDR bytes."""
-    got = cdr.read_twist_stamped(data)
-    if got is None:
-        msg = deserialize_message(data, TwistStamped)
-        return cv.stamp_ns(msg), cv.twist_from_msg(msg.twist)
-    return got[0], np.array(got[1], dtype=np.float64)
-
-
-def _read_belief(data: bytes) -> tuple[int, int, np.ndarray]:
-    """(stamp [ns], episode, probabilities (n,) float64) of a Belief's CDR bytes."""
-    got = cdr.read_belief(data)
-    if got is None:
-        msg = deserialize_message(data, Belief)
-        return cv.stamp_ns(msg), msg.episode, cv.belief_from_msg(msg)[0]
-    return got[0], got[1], np.array(got[2], dtype=np.float64)
 
 
 def main(args: list[str] | None = None) -> int:

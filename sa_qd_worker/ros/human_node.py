@@ -21,11 +21,11 @@ import numpy as np
 import rclpy
 from geometry_msgs.msg import PoseStamped, Twist
 from rclpy.node import Node
-from rclpy.serialization import deserialize_message
 
 from sa_qd_assist.core.scenario import Scenario, ScenarioError, build_scene
 from sa_qd_assist.ros import cdr
 from sa_qd_assist.ros import conversions as cv
+from sa_qd_assist.ros import raw_messages as raw
 from sa_qd_assist.ros.ros_common import (
     LATCHED_QOS,
     LOCKSTEP_QOS,
@@ -76,11 +76,7 @@ class HumanNode(Node):
         """A pose (CDR bytes): publish the user's twist for it (packed, :mod:`~sa_qd_assist.ros.cdr`)."""
         if self._human is None:
             return
-        got = cdr.read_pose_stamped(data)
-        if got is None:
-            msg = deserialize_message(data, PoseStamped)
-            got = (cv.stamp_ns(msg), tuple(cv.pose_from_msg(msg)[0].tolist()), ())
-        ns, pos, _ = got
+        ns, pos, _ = raw.pose_stamped(data)
         if (self._last_ns < 0 and ns != self._start_ns) or (self._last_ns >= 0 and ns <= self._last_ns):
             return  # a pose of an earlier episode
         self._last_ns = ns
