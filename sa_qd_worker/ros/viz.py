@@ -314,17 +314,11 @@ def objects_cdr(scene: Any, stamp_ns: int, frame_id: str = "base_link") -> bytes
 
 
 @functools.cache
-_DESCRIPTION_CDR: dict[Any, bytes] = {}
-
-
 def _robot_description_cdr(robot: Any = None) -> bytes:
     """CDR of the ``/robot_description`` String of ``robot`` (a RobotSpec, a name or None =
     jaco2): the visual URDF, the same every episode, so built once per robot and process."""
-    key = robot
-    if key not in _DESCRIPTION_CDR:
-        m = _msgs()
-        _DESCRIPTION_CDR[key] = m.cdr(m.String(data=visual_urdf(robot=robot)), VIZ_TOPICS["robot_description"][1])
-    return _DESCRIPTION_CDR[key]
+    m = _msgs()
+    return m.cdr(m.String(data=visual_urdf(robot=robot)), VIZ_TOPICS["robot_description"][1])
 
 
 _MSGS: _Msgs | None = None
