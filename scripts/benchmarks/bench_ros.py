@@ -7,7 +7,7 @@ EventsExecutor; ``single``: the SingleThreadedExecutor) it starts ``sa-qd worker
 isolated ROS domain,
 warms it up, then times N evaluations without bags and N with bags (zstd, then none), and
 N in-process evaluations (``evaluate_scenario``) in this process. Between these phases
-(while the worker is idle) it runs the floor, scripts/bench_ros_floor.py (a bare rclpy
+(while the worker is idle) it runs the floor, scripts/benchmarks/bench_ros_floor.py (a bare rclpy
 exchange of the same six messages per tick, same QoS and executor, no sa-qd code), three
 times. It checks every ROS result against the in-process one (bit-identical) and prints,
 as JSON:
@@ -70,7 +70,8 @@ def _bag_info(path: Path) -> tuple[float, dict]:
 
 def run_floor(group, executor: str, ticks: int, log: Path) -> float:
     """One run of scripts/bench_ros_floor.py in ``group``'s ROS domain: ms per tick."""
-    proc = group.python(str(ROOT / "scripts" / "bench_ros_floor.py"), "--ticks", str(ticks), "--runs", "1",
+    floor = ROOT / "scripts" / "benchmarks" / "bench_ros_floor.py"
+    proc = group.python(str(floor), "--ticks", str(ticks), "--runs", "1",
                         "--executor", executor, name="floor", stdout=log.open("wb"))
     if proc.wait(timeout=600) != 0:
         raise RuntimeError(f"bench_ros_floor.py failed:\n{log.read_text(errors='replace')}")

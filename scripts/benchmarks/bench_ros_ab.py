@@ -5,14 +5,14 @@ Starts one ``sa-qd worker`` (``--nodes inprocess``, events executor, bags in a t
 folder) from each of two checkouts (``--base``, ``--new``: each worker runs that tree's code,
 ``PYTHONPATH`` and working directory set to it; the shared interpreter is this one) in one
 isolated ROS domain. Then, for ``--rounds`` rounds: one run of the floor
-(scripts/bench_ros_floor.py, 2,000 ticks), and ``--n`` scenarios of bench_ros.py, each
+(scripts/benchmarks/bench_ros_floor.py, 2,000 ticks), and ``--n`` scenarios of bench_ros.py, each
 evaluated in-process, then by both workers without bags, then with bags (the order of the
 two workers alternating), so both versions see the same machine load. Prints JSON: ms per
 tick of each, the overhead (ROS minus in-process) per tick, as a multiple of the floor
 (median of the rounds), new over base, and the results that differ from the in-process
 ones (must be 0).
 
-Usage: scripts/bench_ros_ab.py --base DIR [--new DIR] [--n 6] [--rounds 2]
+Usage: scripts/benchmarks/bench_ros_ab.py --base DIR [--new DIR] [--n 6] [--rounds 2]
 (a second checkout: ``git worktree add --detach DIR COMMIT``; it can share this .venv.)
 """
 
@@ -26,7 +26,7 @@ import tempfile
 import time
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -44,8 +44,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.n < 1 or args.rounds < 1:
         print("bench_ros_ab.py: --n and --rounds must be >= 1", file=sys.stderr)
         return 2
-    sys.path.insert(0, str(ROOT / "scripts"))
-    from bench_ros import SCENARIOS, _wait_ready
+    from bench_ros import SCENARIOS, _wait_ready  # the sibling benchmark (its folder is first on sys.path)
 
     from sa_qd_worker.ros.processes import RosProcessGroup
     from sa_qd_worker.ros.ros_client import WorkerClient
@@ -72,7 +71,8 @@ def main(argv: list[str] | None = None) -> int:
             evaluate_scenario(SCENARIOS[0], {"policy": "ho"})
             for r in range(args.rounds):
                 log = tmp / f"floor-{r}.log"
-                proc = group.python(str(ROOT / "scripts" / "bench_ros_floor.py"), "--ticks", "2000", "--runs", "1",
+                floor_script = ROOT / "scripts" / "benchmarks" / "bench_ros_floor.py"
+                proc = group.python(str(floor_script), "--ticks", "2000", "--runs", "1",
                                     name="floor", stdout=log.open("wb"))
                 if proc.wait(timeout=600) != 0:
                     raise RuntimeError(f"bench_ros_floor.py failed:\n{log.read_text(errors='replace')}")

@@ -18,7 +18,7 @@ Messages are built and read the ordinary way (message objects, typed subscriptio
 simulation, no policy, no bag: what is left is what rclpy costs for this exchange. Prints
 JSON: ms per tick of each run, and their median.
 
-Usage: scripts/bench_ros_floor.py [--ticks 3000] [--runs 3] [--executor events|single] [--json OUT]
+Usage: scripts/benchmarks/bench_ros_floor.py [--ticks 3000] [--runs 3] [--executor events|single] [--json OUT]
 (set ROS_DOMAIN_ID / ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST to isolate it; bench_ros.py does).
 """
 

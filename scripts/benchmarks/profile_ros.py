@@ -15,7 +15,7 @@ worker service does), without the service and client around it. Then:
    then the top functions by own time. cProfile slows small Python calls down more than C
    calls: read the shares, and measure speed with bench_ros.py.
 
-Usage: scripts/profile_ros.py [--n 12] [--policy ho] [--top 25] [--out PROF_PREFIX]
+Usage: scripts/benchmarks/profile_ros.py [--n 12] [--policy ho] [--top 25] [--out PROF_PREFIX]
 """
 
 from __future__ import annotations
@@ -29,7 +29,7 @@ import tempfile
 import time
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 
 #: (group, substring of the file path or C function name), first match wins.
 GROUPS = [
@@ -78,8 +78,7 @@ def main(argv: list[str] | None = None) -> int:
     os.environ.setdefault("ROS_DOMAIN_ID", str(100 + os.getpid() % 100))
     tmp = Path(tempfile.mkdtemp(prefix="sa-qd-profile-"))
     os.environ.setdefault("ROS_LOG_DIR", str(tmp / "roslog"))
-    sys.path.insert(0, str(ROOT / "scripts"))
-    from bench_ros import SCENARIOS
+    from bench_ros import SCENARIOS  # the sibling benchmark (a script's folder is first on sys.path)
 
     from sa_qd_assist.core.scenario import Scenario
     from sa_qd_assist.ros import conversions as cv

@@ -61,3 +61,37 @@ def test_bench_bag_viz_recording_changes_no_result(tmp_path):
     data = json.loads(report.read_text())
     assert data["mismatches"] == 0
     assert data["record_viz_true"]["messages_per_bag"] > data["record_viz_false"]["messages_per_bag"] > 0
+
+
+def _isolated_ros_env(tmp_path) -> dict:
+    from sa_qd_worker.ros.processes import unique_domain_id
+
+    return {**os.environ, "ROS_DOMAIN_ID": str(unique_domain_id()), "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
+            "ROS_LOG_DIR": str(tmp_path / "roslog")}
+
+
+@pytest.mark.ros
+def test_bench_ros_floor_prints_the_ms_per_tick_of_its_runs(tmp_path):
+    report = tmp_path / "floor.json"
+    run_script("benchmarks/bench_ros_floor.py", "--ticks", "50", "--runs", "2", "--json", str(report),
+               env=_isolated_ros_env(tmp_path))
+    data = json.loads(report.read_text())
+    assert data["ticks"] == 50 and len(data["ms_per_tick_runs"]) == 2
+    assert data["ms_per_tick"] == pytest.approx(sum(data["ms_per_tick_runs"]) / 2, abs=1e-3)  # the median of two
+    assert run_script("benchmarks/bench_ros_floor.py", "--ticks", "0", check=False).returncode == 2
+
+
+@pytest.mark.ros
+def test_bench_ros_ab_of_this_checkout_against_itself_has_no_mismatch(tmp_path):
+    out = run_script("benchmarks/bench_ros_ab.py", "--base", str(ROOT), "--n", "1", "--rounds", "1",
+                     env=_isolated_ros_env(tmp_path), timeout=900).stdout
+    data = json.loads(out[out.index("{"):])
+    assert data["evaluations_each"] == 1
+    assert data["mismatches"] == {"base-nobags": 0, "base-bags": 0, "new-nobags": 0, "new-bags": 0}
+
+
+@pytest.mark.ros
+def test_profile_ros_names_the_groups_of_a_tick(tmp_path):
+    out = run_script("benchmarks/profile_ros.py", "--n", "1", "--top", "3", env=_isolated_ros_env(tmp_path),
+                     timeout=900).stdout
+    assert "bag (rosbags writer, BagRecorder)" in out and "policy" in out.lower()
