@@ -10,7 +10,17 @@ human_variation (BC2)       [0, 0.112]      100    ``sqrt(sum_i d_i^2)`` (max sq
 rationality (BC3)           [0, 1000]       101    MAP beta; grid 0, 10, ..., 1000
 objects_x_distance          [0, 0.2]        10     ``|g_H.x - obstacle.x|`` (obstacle study)
 collision                   [0, 1]          2      1 if the end effector hit the obstacle
+min_obstacle_clearance      [0, 0.3]        30     least distance of the end effector to an
+                                                   obstacle's surface over the episode [m]
+ee_path_length              [0, 1]          50     length of the end effector's path [m]
+belief_time                 [0, 15]         30     time until the belief on the user's goal
+                                                   first exceeds 0.5 [s] (never: time limit)
+goal_changes                [0, 30]         30     changes of the most probable goal
 ==========================  ==============  =====  =========================================
+
+The last four are functions of the episode's per-tick trace (:data:`EPISODE_TRACE_MEASURES`);
+a study picks any of them by name (``sa_qd_worker.sim.study``), the paper's spaces use the
+first five. :data:`MEASURE_NEEDS` says which need two goals or an obstacle.
 
 ``objects_x_distance`` is computed by :func:`objects_lateral_distance` (the measure name is
 the one the search spaces and the episode use). The paper gives no range for it; the
@@ -34,13 +44,19 @@ import numpy as np
 from sa_qd_assist.core.scenario import Scenario
 
 __all__ = [
+    "EPISODE_TRACE_MEASURES",
+    "MEASURE_NEEDS",
     "MEASURE_SPECS",
     "MeasureSpec",
+    "belief_time",
     "clip_measures",
     "collision",
+    "ee_path_length",
+    "goal_changes",
     "goal_distance",
     "human_variation",
     "measure_specs",
+    "min_obstacle_clearance",
     "objects_lateral_distance",
 ]
 
@@ -87,8 +103,19 @@ MEASURE_SPECS: dict[str, MeasureSpec] = {
         MeasureSpec("rationality", 0.0, 1000.0, 101),
         MeasureSpec("objects_x_distance", 0.0, 0.2, 10),
         MeasureSpec("collision", 0.0, 1.0, 2),
+        MeasureSpec("min_obstacle_clearance", 0.0, 0.3, 30),
+        MeasureSpec("ee_path_length", 0.0, 1.0, 50),
+        MeasureSpec("belief_time", 0.0, 15.0, 30),
+        MeasureSpec("goal_changes", 0.0, 30.0, 30),
     )
 }
+
+#: The measures computed from the episode's per-tick trace (end-effector path, beliefs).
+EPISODE_TRACE_MEASURES: tuple[str, ...] = ("min_obstacle_clearance", "ee_path_length", "belief_time",
+                                           "goal_changes")
+#: What a measure needs of the scenario: ``"goals>=2"`` or ``"obstacle"`` (others: nothing).
+MEASURE_NEEDS: dict[str, str] = {"goal_distance": "goals>=2", "objects_x_distance": "obstacle",
+                                 "min_obstacle_clearance": "obstacle"}
 
 
 def measure_specs(names: Sequence[str]) -> tuple[MeasureSpec, ...]:
@@ -153,6 +180,64 @@ def collision(result: Any) -> float:
             f"collision: expected a bool or a result with a bool .collision, got {value!r}"
         )
     return 1.0 if value else 0.0
+
+
+def min_obstacle_clearance(ee_path: np.ndarray, centres: np.ndarray, radii: Sequence[float]) -> float:
+    """Least distance [m] of the end effector to any obstacle's surface over the episode.
+
+    Args:
+        ee_path: (T, 3) end-effector positions [m] (any one frame, that of ``centres``).
+        centres: (k, 3) sphere centres [m]. radii: (k,) sphere radii [m].
+    Returns:
+        ``min_t min_j |p_t - c_j| - r_j`` (negative inside a sphere).
+    Raises:
+        ValueError: no positions or no obstacle, or mismatched shapes.
+    """
+    p = np.asarray(ee_path, dtype=np.float64).reshape(-1, 3)
+    c = np.asarray(centres, dtype=np.float64).reshape(-1, 3)
+    r = np.asarray(radii, dtype=np.float64).reshape(-1)
+    if p.shape[0] == 0 or c.shape[0] == 0 or r.shape[0] != c.shape[0]:
+        raise ValueError(f"min_obstacle_clearance: expected (T>0,3) positions and (k>0,3) centres with k radii, "
+                         f"got {p.shape}, {c.shape}, {r.shape}")
+    d = np.linalg.norm(p[:, None, :] - c[None, :, :], axis=2) - r[None, :]
+    return float(d.min())
+
+
+def ee_path_length(ee_path: np.ndarray) -> float:
+    """Length [m] of the polyline through the (T, 3) end-effector positions (0 for T <= 1)."""
+    p = np.asarray(ee_path, dtype=np.float64).reshape(-1, 3)
+    return float(np.linalg.norm(np.diff(p, axis=0), axis=1).sum()) if p.shape[0] > 1 else 0.0
+
+
+def belief_time(beliefs: np.ndarray, times: Sequence[float], goal: int, never: float,
+                threshold: float = 0.5) -> float:
+    """Time [s] of the first tick whose belief on ``goal`` exceeds ``threshold``; ``never``
+    (the time limit) when none does.
+
+    Args:
+        beliefs: (T, n_goals) belief per tick. times: (T,) sim time of each tick [s].
+    Raises:
+        ValueError: mismatched lengths or ``goal`` outside the beliefs' columns.
+    """
+    b = np.asarray(beliefs, dtype=np.float64)
+    t = np.asarray(times, dtype=np.float64).reshape(-1)
+    if b.ndim != 2 or b.shape[0] != t.shape[0] or not 0 <= goal < max(b.shape[1], 1):
+        raise ValueError(f"belief_time: expected (T, n) beliefs, (T,) times and a goal < n, got "
+                         f"{b.shape}, {t.shape}, goal {goal}")
+    above = np.flatnonzero(b[:, goal] > threshold)
+    return float(t[above[0]]) if above.size else float(never)
+
+
+def goal_changes(beliefs: np.ndarray) -> float:
+    """Number of ticks at which the most probable goal (argmax, ties to the lowest index)
+    differs from the previous tick's; 0 for fewer than two ticks. ``beliefs``: (T, n_goals)."""
+    b = np.asarray(beliefs, dtype=np.float64)
+    if b.ndim != 2:
+        raise ValueError(f"goal_changes: expected (T, n) beliefs, got shape {b.shape}")
+    if b.shape[0] < 2:
+        return 0.0
+    top = np.argmax(b, axis=1)
+    return float(np.count_nonzero(top[1:] != top[:-1]))
 
 
 def clip_measures(

@@ -135,7 +135,10 @@ def test_specs_from_the_paper():
         "objects_x_distance": (0.0, 0.2, 10),
         "collision": (0.0, 1.0, 2),
     }
-    assert {n: (s.low, s.high, s.bins) for n, s in MEASURE_SPECS.items()} == expected
+    assert {n: (s.low, s.high, s.bins) for n, s in MEASURE_SPECS.items() if n in expected} == expected
+    extra = {"min_obstacle_clearance": (0.0, 0.3, 30), "ee_path_length": (0.0, 1.0, 50),
+             "belief_time": (0.0, 15.0, 30), "goal_changes": (0.0, 30.0, 30)}
+    assert {n: (s.low, s.high, s.bins) for n, s in MEASURE_SPECS.items() if n not in expected} == extra
     assert all(s.name == n for n, s in MEASURE_SPECS.items())
 
 
@@ -188,3 +191,40 @@ def test_clip_measures_bad_input():
         clip_measures([0.1, 0.1, 0.1], specs)
     with pytest.raises(ValueError, match=r"NaN for measure\(s\) \['human_variation'\]"):
         clip_measures([0.1, float("nan")], specs)
+
+
+# ---------------------------------------------------------------- the episode-trace measures
+
+
+def test_min_obstacle_clearance():
+    from sa_qd_assist.core.measures import min_obstacle_clearance
+
+    path = np.array([[0.0, 0.0, 0.0], [0.1, 0.0, 0.0], [0.2, 0.0, 0.0]])
+    # two spheres: 0.05 from the path's middle point (radius 0.02), 0.3 away (radius 0.1)
+    centres = np.array([[0.1, 0.05, 0.0], [0.2, 0.3, 0.0]])
+    assert min_obstacle_clearance(path, centres, [0.02, 0.1]) == pytest.approx(0.03)
+    assert min_obstacle_clearance(path, centres[:1], [0.08]) == pytest.approx(-0.03)  # inside
+    with pytest.raises(ValueError):
+        min_obstacle_clearance(path, np.zeros((0, 3)), [])
+
+
+def test_ee_path_length():
+    from sa_qd_assist.core.measures import ee_path_length
+
+    assert ee_path_length(np.array([[0.0, 0, 0], [0.3, 0.4, 0], [0.3, 0.4, 1.0]])) == pytest.approx(1.5)
+    assert ee_path_length(np.array([[0.1, 0.2, 0.3]])) == 0.0
+
+
+def test_belief_time_and_goal_changes():
+    from sa_qd_assist.core.measures import belief_time, goal_changes
+
+    b = np.array([[0.5, 0.5], [0.6, 0.4], [0.4, 0.6], [0.3, 0.7], [0.55, 0.45]])
+    t = np.arange(5) * 0.025
+    assert belief_time(b, t, 1, never=10.0) == pytest.approx(0.05)
+    assert belief_time(b, t, 0, never=10.0) == pytest.approx(0.025)
+    assert belief_time(b[:1], t[:1], 0, never=10.0) == 10.0  # 0.5 does not exceed 0.5
+    # argmax: 0 (tie -> lowest), 0, 1, 1, 0 -> two changes
+    assert goal_changes(b) == 2.0
+    assert goal_changes(b[:1]) == 0.0
+    with pytest.raises(ValueError):
+        belief_time(b, t[:3], 0, never=1.0)
