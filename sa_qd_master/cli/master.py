@@ -26,6 +26,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
     goal_counts = sorted({g for name in spaces.SPACE_NAMES for g in spaces.allowed_goals(name)})
     p.add_argument("--config", metavar="FILE", help="run configuration (TOML); flags below override it")
+    p.add_argument("--study", metavar="FILE",
+                   help="study file (TOML, docs/studies.md): the scene, user, measures and assessment; it sets "
+                        "the space, goals, policy and rate (the run directory keeps a copy as study.toml)")
     p.add_argument("--algorithm", choices=ALGORITHM_NAMES, metavar="ALGORITHM",
                    help=f"search algorithm; one of: {', '.join(ALGORITHM_NAMES)}")
     p.add_argument("--space", choices=space_choices(), metavar="SPACE[-Ng]",
@@ -80,7 +83,7 @@ def _default_out(cfg) -> Path:
 def run(args: argparse.Namespace) -> int:
     from sa_qd_master.runs.config import ConfigError, from_args, load_config
 
-    values = {k: getattr(args, k) for k in ("config", "algorithm", "space", "goals", "evaluations",
+    values = {k: getattr(args, k) for k in ("config", "study", "algorithm", "space", "goals", "evaluations",
                                              "seed", "policy", "rate_hz", "sim", "set")}
     try:
         values["space"], values["goals"] = split_space(args.space, args.goals)

@@ -16,6 +16,9 @@ Layout (TOML): top-level run keys, then one table per concern::
     advance_rule = "reference-near"  # the simulated user's waypoint advance: reference-near | reference | proximity
     # rate_hz omitted = the worker's default
     checkpoint_every = 100         # evaluations between checkpoints
+    study = "my-study.toml"        # optional: a study file (docs/studies.md); relative to this file.
+                                   # It then sets space, goals, policy, rate_hz, advance_rule and
+                                   # the measures; [measures] and [obstacle] are refused with it
 
     [map_elites]  n_init, sigma_goals [m], sigma_disturbances [m]
     [cma_es]      popsize, sigma0 [m], stds_goals, stds_disturbances, restarts, max_resamples
@@ -306,6 +309,7 @@ class RunConfig:
     sim: str = _f("kinematic", "str")
     advance_rule: str = _f(DEFAULT_ADVANCE_RULE, "str")
     checkpoint_every: int = _f(100, "int")
+    study: str | None = _f(None, "str?")
     map_elites: MapElitesSettings = field(default_factory=MapElitesSettings)
     cma_es: CMAESSettings = field(default_factory=CMAESSettings)
     emitters: EmitterSettings = field(default_factory=EmitterSettings)
@@ -317,6 +321,9 @@ class RunConfig:
     def __post_init__(self) -> None:
         _require(self.algorithm in ALGORITHMS, "algorithm", f"one of {list(ALGORITHMS)}",
                  self.algorithm)
+        if self.study is not None:
+            self._take_study()
+            return
         _require(self.space in spaces.SPACE_NAMES, "space",
                  f"one of {list(spaces.SPACE_NAMES)}", self.space)
         allowed = spaces.allowed_goals(self.space)
@@ -351,10 +358,58 @@ class RunConfig:
                 msg = f"measures.{name}.{field_}:{rest}"
             raise ConfigError(msg) from None
 
+    def _take_study(self) -> None:
+        """Read the study file; it sets the space, goals, policy, rate and advance rule (a
+        different value given beside it is an error naming the key)."""
+        from sa_qd_worker.sim.study import StudyError, load_study
+
+        try:
+            study = load_study(self.study)
+            study.check_runnable()
+        except StudyError as exc:
+            msg = str(exc)
+            raise ConfigError(msg if msg.startswith(str(self.study)) else f"study {self.study}: {msg}") from None
+        object.__setattr__(self, "_study", study)
+        defaults = RunConfig.__dataclass_fields__
+        for key, value in (("space", study.name), ("goals", len(study.goals)), ("policy", study.policy),
+                           ("rate_hz", study.rate_hz), ("advance_rule", study.user.advance_rule)):
+            given = getattr(self, key)
+            if given not in (defaults[key].default, value):
+                raise ConfigError(f"{key}: {given!r} given beside the study, which sets {value!r} "
+                                  f"(edit {self.study} instead)")
+            object.__setattr__(self, key, value)
+        if self.measures:
+            raise ConfigError(f"measures: given beside the study (its [[measures]] set the axes; edit {self.study})")
+        if self.obstacle != ObstacleSettings():
+            raise ConfigError(f"obstacle: given beside the study (its [[obstacles]] set them; edit {self.study})")
+        _require(isinstance(self.evaluations, int) and self.evaluations >= 1, "evaluations",
+                 "int >= 1", self.evaluations)
+        _require(isinstance(self.seed, int) and self.seed >= 0, "seed", "int >= 0", self.seed)
+        _require(self.sim in SIMS, "sim", f"one of {list(SIMS)}", self.sim)
+        _require(isinstance(self.checkpoint_every, int) and self.checkpoint_every >= 1,
+                 "checkpoint_every", "int >= 1", self.checkpoint_every)
+        object.__setattr__(self, "measures", {})
+
+    @property
+    def study_spec(self) -> Any:
+        """The run's :class:`sa_qd_worker.sim.study.Study` (None without a study file)."""
+        return getattr(self, "_study", None)
+
+    @property
+    def study_digest(self) -> str | None:
+        """SHA-256 of the run's resolved study (sent with every request), or None."""
+        study = self.study_spec
+        return None if study is None else study.digest()
+
     # --- derived objects -----------------------------------------------------------
 
     def make_space(self) -> spaces.BehaviourSpace:
-        """The behaviour space of this run (measures overrides and obstacle geometry applied)."""
+        """The behaviour space of this run (measures overrides and obstacle geometry applied;
+        with a study file, the study's space)."""
+        if self.study_spec is not None:
+            from sa_qd_master.search.study_space import space_from_study
+
+            return space_from_study(self.study_spec)
         return spaces.make_space(
             self.space,
             goals=self.goals,
@@ -426,9 +481,12 @@ class RunConfig:
                 out[f.name] = value
         return out
 
-    def to_toml(self) -> str:
-        """TOML text that :func:`load_config` reads back to an equal config."""
+    def to_toml(self, *, study_path: str | None = None) -> str:
+        """TOML text that :func:`load_config` reads back to an equal config (``study_path``:
+        write that as the study's path instead, e.g. the run directory's copy)."""
         d = self.to_dict()
+        if study_path is not None:
+            d["study"] = study_path
         lines = []
         for key, value in d.items():
             if key in _SECTIONS or key == "measures":
@@ -463,6 +521,14 @@ class RunConfig:
         d = self.to_dict()
         if "space" in overrides and "goals" not in overrides:
             d["goals"] = None
+        if self.study is not None and "study" not in overrides:
+            # the stored study sets these; keep them off the dict so that a new value is an error
+            for key in ("space", "goals", "policy", "rate_hz", "advance_rule"):
+                d[key] = RunConfig.__dataclass_fields__[key].default
+        if "study" in overrides and overrides["study"] is not None:
+            for key in ("space", "goals", "policy", "rate_hz", "advance_rule"):
+                if key not in overrides:
+                    d[key] = RunConfig.__dataclass_fields__[key].default
         for key, value in overrides.items():
             parts = key.split(".")
             if len(parts) == 1 and key in d and key not in _SECTIONS and key != "measures":
@@ -481,7 +547,7 @@ class RunConfig:
 
 
 def load_config(path: str | Path) -> RunConfig:
-    """Read a TOML run configuration.
+    """Read a TOML run configuration (a relative ``study`` path is relative to the file).
 
     Raises:
         ConfigError: Unparseable TOML, unknown key or invalid value.
@@ -492,6 +558,9 @@ def load_config(path: str | Path) -> RunConfig:
             data = tomllib.load(fh)
         except tomllib.TOMLDecodeError as exc:
             raise ConfigError(f"{path}: invalid TOML: {exc}") from None
+    study = data.get("study")
+    if isinstance(study, str) and not Path(study).is_absolute():
+        data = {**data, "study": str(Path(path).parent / study)}
     return RunConfig.from_dict(data)
 
 

@@ -97,6 +97,7 @@ class RunDir:
     """
 
     CONFIG = "config.toml"
+    STUDY = "study.toml"
     LOG = "evaluations.jsonl"
     CHECKPOINT = "checkpoint.json"
     LEGACY_PICKLES = ("checkpoint.pkl", "archive.pkl")
@@ -200,6 +201,10 @@ class RunDir:
                 f"{self.path}: a run already exists here (resume it, or choose a new directory)"
             )
         self.path.mkdir(parents=True, exist_ok=True)
+        if config.study is not None:  # the run keeps the study file it ran (config.toml names the copy)
+            _fsync_write(self.path / self.STUDY, Path(config.study).read_bytes())
+            _fsync_write(self.config_path, config.to_toml(study_path=self.STUDY).encode())
+            return
         _fsync_write(self.config_path, config.to_toml().encode())
 
     def load_config(self) -> RunConfig:
