@@ -63,6 +63,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help=f"behaviour spaces with their number of goals, as sa-qd master --space takes them "
                         f"(a bare name: its default goals; default: {' '.join(TABLE1_SPACES)})")
     add_policy_flag(t, POLICIES, default="ho", help="assistance policy (default ho)")
+    t.add_argument("--study", metavar="FILE", default=None,
+                   help="a study file (docs/studies.md) instead of --spaces: its space, policy and rate for "
+                        "every trial; each run directory keeps a copy")
     o = sub.add_parser("obstacle", help="the appendix: HO vs blending around an obstacle",
                        description="The appendix: space obstacle (1 goal + sphere), MAP-Elites, one run "
                                    "of 20,000 evaluations per policy.")
@@ -99,7 +102,7 @@ def run(args: argparse.Namespace) -> int:
                       "sim": args.sim, "overrides": list(args.set)}
             if args.experiment == "table1":
                 plan = ex.plan_table1(**common, algorithms=args.algorithms, spaces=args.spaces,
-                                      policy=args.policy)
+                                      policy=args.policy, study=args.study)
             else:
                 plan = ex.plan_obstacle(**common, policies=args.policies, algorithm=args.algorithm)
             ex.check_plan_file(plan)

@@ -20,6 +20,7 @@ SUBCOMMANDS["live"] = ("sa_qd_worker.cli.live", "run one scenario live with a re
 # Experiments and their report (sa_qd_master/experiments.py, sa_qd_master/report.py).
 SUBCOMMANDS["experiment"] = ("sa_qd_master.cli.experiment", "run the paper's experiments as resumable trials")
 SUBCOMMANDS["report"] = ("sa_qd_master.cli.report", "report.md (tables, statistics, figures, replays) from run dirs")
+SUBCOMMANDS["study"] = ("sa_qd_master.cli.study", "study files: sa-qd study check FILE (what it resolves to, a PNG)")
 SUBCOMMANDS["explore"] = ("sa_qd_master.cli.explore", "one offline HTML page to click through the archives of runs")
 
 

@@ -100,6 +100,8 @@ def run(args: argparse.Namespace) -> int:
                 raise ConfigError(f"--out {run_dir}: already holds a run (use --resume {run_dir} to continue)")
         if args.procs is not None and args.procs < 0:
             raise ConfigError(f"--procs: expected >= 0, got {args.procs}")
+        if cfg.study_spec is not None and args.transport == "ros":
+            cfg.study_spec.check_runnable("ros")
         if cfg.policy == "external" and args.transport == "local":
             raise ConfigError("policy external: the workers' own assistance node needs --transport ros "
                               "(workers started with --policy external)")

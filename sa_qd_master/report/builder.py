@@ -72,6 +72,31 @@ _WRITERS: tuple[Callable[[ReportContext], None], ...] = (
 )
 
 
+def _section_studies(ctx: ReportContext) -> None:
+    """The study files the runs were made under (sa-qd study check's summary of each), if any.
+
+    A study whose assessment is not the time: the report's objective columns (QD-score, best,
+    the elites' "time") hold the archive's objective of that assessment (``Study.objective``)."""
+    from sa_qd_master.search.study_space import study_summary
+
+    studies = {}
+    for run in ctx.runs:
+        study = run.config.study_spec
+        if study is not None:
+            studies.setdefault(study.digest(), (study, []))[1].append(run)
+    if not studies:
+        return
+    ctx.doc("## Studies", "")
+    for study, runs in studies.values():
+        ctx.doc("```", *study_summary(study), "```", "")
+        if study.assessment.name != "time" or study.assessment.direction != "minimise":
+            lo, hi = study.assessment_range()
+            ctx.doc(f"The archive's objective is {study.assessment.direction} {study.assessment.name} mapped "
+                    f"onto [0, {hi - lo:g}] (`Study.objective`): below, QD-scores and elite objectives are of "
+                    "that objective, not seconds.", "")
+        ctx.doc(f"Runs: {', '.join(f'`{r.path.name}`' for r in runs)}.", "")
+
+
 def build_report(dirs: Sequence[str | Path], out: str | Path, *, replays: bool = True,
                  classify_max: int = 40, explore: bool = False) -> Path:
     """Write ``<out>/report.md`` (+ ``figures/*.png``, ``report.json``) from the run
@@ -89,6 +114,7 @@ def build_report(dirs: Sequence[str | Path], out: str | Path, *, replays: bool =
     ctx = ReportContext(runs, notes, Path(out), replays=replays, classify_max=classify_max)
     ctx.explore = explore
     section_header(ctx)
+    _section_studies(ctx)
     section_explore(ctx)
     for heading, write in zip(SECTIONS, _WRITERS, strict=True):
         ctx.doc(heading, "")

@@ -161,9 +161,11 @@ def _summary_records(run: Run) -> dict[int, EvaluationRecord]:
 
 
 def time_limit(config: RunConfig) -> float:
-    """The episode time limit of the config's space [s]."""
+    """The episode time limit of the config's space [s] (a study's own)."""
     from sa_qd_worker.sim.episode import TIME_LIMIT_OBSTACLE_S, TIME_LIMIT_S
 
+    if config.study_spec is not None:
+        return float(config.study_spec.time_limit_s)
     return TIME_LIMIT_OBSTACLE_S if config.space == "obstacle" else TIME_LIMIT_S
 
 

@@ -37,6 +37,11 @@ class EvalOptions:
             the worker's default (``[dispatch] tick_timeout_s``). Never changes a result.
         ready_timeout_s: ROS workers: wall time allowed for connecting and the ready
             signals [s]; None = the worker's default (``[dispatch] ready_timeout_s``).
+        study_digest: SHA-256 of the run's resolved study file, None without one; a ROS
+            worker serves the request only under the same study (``request_options.check_study``).
+        measures: the episode-trace measures the run's study needs (sent only when some).
+        stochastic: a stochastic study's user (``Study.stochastic_options``, its seed this
+            evaluation's); None: the deterministic user.
     """
 
     run_id: str
@@ -47,6 +52,9 @@ class EvalOptions:
     advance_rule: str = DEFAULT_ADVANCE_RULE
     tick_timeout_s: float | None = None
     ready_timeout_s: float | None = None
+    study_digest: str | None = None
+    measures: tuple[str, ...] = ()
+    stochastic: Mapping[str, Any] | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """All fields as a plain dict."""
@@ -55,15 +63,20 @@ class EvalOptions:
     def worker_options(self) -> dict[str, Any]:
         """``{"policy", "sim", "rate_hz", "advance_rule"}``: the options
         ``sa_qd_worker.sim.episode.evaluate_scenario`` accepts."""
-        return {"policy": self.policy, "sim": self.sim, "rate_hz": self.rate_hz,
-                "advance_rule": self.advance_rule}
+        out = {"policy": self.policy, "sim": self.sim, "rate_hz": self.rate_hz,
+               "advance_rule": self.advance_rule}
+        if self.measures:
+            out["measures"] = list(self.measures)
+        if self.stochastic:
+            out["stochastic"] = dict(self.stochastic)
+        return out
 
     def request_options(self) -> dict[str, Any]:
         """The ``options_json`` keys of a ROS request (docs/topics.md, "The service"):
         :meth:`worker_options` without ``policy`` (the request's own field) plus the
         worker time-outs, each only when set."""
         opts = {**self.worker_options(), "tick_timeout_s": self.tick_timeout_s,
-                "ready_timeout_s": self.ready_timeout_s}
+                "ready_timeout_s": self.ready_timeout_s, "study_digest": self.study_digest}
         return {k: v for k, v in opts.items() if v is not None and k != "policy"}
 
 

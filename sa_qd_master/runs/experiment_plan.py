@@ -156,12 +156,17 @@ def _parse_set(items: Sequence[str]) -> dict[str, Any]:
 
 
 def _config(*, algorithm: str, space: str, goals: int, evaluations: int, seed: int, policy: str,
-            rate_hz: float | None, sim: str, overrides: Sequence[str]) -> RunConfig:
+            rate_hz: float | None, sim: str, overrides: Sequence[str], study: str | None = None) -> RunConfig:
     sets = _parse_set(overrides)
-    fixed = {"algorithm", "space", "goals", "evaluations", "seed", "policy", "rate_hz", "sim"}
+    fixed = {"algorithm", "space", "goals", "evaluations", "seed", "policy", "rate_hz", "sim", "study"}
     clash = sorted(fixed & set(sets))
     if clash:
         raise ConfigError(f"--set {clash[0]}=...: set it with its own option (--{clash[0].replace('_', '-')})")
+    if study is not None:  # the study sets space, goals, policy and rate (a different --policy is an error)
+        return RunConfig().with_overrides({
+            "algorithm": algorithm, "study": study, "evaluations": int(evaluations), "seed": int(seed),
+            "sim": sim, **({"policy": policy} if policy != "ho" else {}),
+            **({"rate_hz": rate_hz} if rate_hz is not None else {}), **sets})
     return RunConfig().with_overrides({
         "algorithm": algorithm, "space": space, "goals": goals, "evaluations": int(evaluations),
         "seed": int(seed), "policy": policy, "rate_hz": rate_hz, "sim": sim, **sets,
@@ -199,8 +204,9 @@ def _unique(values: Sequence[str], what: str, known: Sequence[str]) -> list[str]
 def plan_table1(*, out: str | Path, trials: int = 5, first_trial: int = 0, evaluations: int = 10_000,
                 algorithms: Sequence[str] = TABLE1_ALGORITHMS, spaces: Sequence[str] = TABLE1_SPACES,
                 seed: int = 0, policy: str = "ho", rate_hz: float | None = None, sim: str = "kinematic",
-                overrides: Sequence[str] = ()) -> Plan:
-    """The main experiment: spaces x algorithms x trials (trial i has seed ``seed + i``).
+                overrides: Sequence[str] = (), study: str | None = None) -> Plan:
+    """The main experiment: spaces x algorithms x trials (trial i has seed ``seed + i``);
+    with ``study`` (a study file) the study's space instead of ``spaces``.
 
     Trials are ordered trial index first, so that a partial run of the plan has the same
     number of trials in every cell.
@@ -212,19 +218,26 @@ def plan_table1(*, out: str | Path, trials: int = 5, first_trial: int = 0, evalu
     algorithms = _unique(algorithms, "algorithms", ALGORITHMS)
     if policy not in POLICIES:
         raise ConfigError(f"--policy: expected one of {list(POLICIES)}, got {policy!r}")
-    parsed = [parse_space_label(s) for s in spaces]
-    labels = _unique([space_label(*p) for p in parsed], "spaces", [space_label(*p) for p in parsed])
+    if study is not None:
+        study = str(Path(study).resolve())
+        probe = _config(algorithm=algorithms[0], space="", goals=0, evaluations=evaluations, seed=seed,
+                        policy=policy, rate_hz=rate_hz, sim=sim, overrides=overrides, study=study)
+        labels = [space_label(probe.space, int(probe.goals or 0))]
+    else:
+        parsed = [parse_space_label(s) for s in spaces]
+        labels = _unique([space_label(*p) for p in parsed], "spaces", [space_label(*p) for p in parsed])
     out_trials = []
     for i in range(first_trial, first_trial + trials):
         for label in labels:
-            space, goals = parse_space_label(label)
+            space, goals = (None, None) if study is not None else parse_space_label(label)
             for alg in algorithms:
                 cfg = _config(algorithm=alg, space=space, goals=goals, evaluations=evaluations,
-                              seed=seed + i, policy=policy, rate_hz=rate_hz, sim=sim, overrides=overrides)
+                              seed=seed + i, policy=policy, rate_hz=rate_hz, sim=sim, overrides=overrides,
+                              study=study)
                 out_trials.append(Trial("table1", i, cfg, f"{label}/{alg}/trial-{i}"))
     settings = {"trials": trials, "first_trial": first_trial, "evaluations": evaluations,
                 "algorithms": list(algorithms), "spaces": labels, "seed": seed, "policy": policy,
-                "rate_hz": rate_hz, "sim": sim, "set": list(overrides)}
+                "rate_hz": rate_hz, "sim": sim, "set": list(overrides), "study": study}
     return Plan("table1", Path(out), tuple(out_trials), settings)
 
 
@@ -269,7 +282,7 @@ def _toml(value: Any) -> str:
 
 
 #: Settings that change what a trial computes; must agree between invocations on one ``out``.
-_PLAN_KEYS = {"table1": ("evaluations", "seed", "policy", "rate_hz", "sim", "set"),
+_PLAN_KEYS = {"table1": ("evaluations", "seed", "policy", "rate_hz", "sim", "set", "study"),
               "obstacle": ("evaluations", "seed", "algorithm", "rate_hz", "sim", "set")}
 
 
@@ -374,7 +387,7 @@ def plan_from_file(out: str | Path, experiment: str) -> Plan:
         cfg = _config(algorithm=e["algorithm"], space=e["space"], goals=int(e["goals"]),
                       evaluations=int(e["evaluations"]), seed=int(e["seed"]), policy=e["policy"],
                       rate_hz=None if common["rate_hz"] is None else float(common["rate_hz"]),
-                      sim=common["sim"] or "kinematic", overrides=overrides)
+                      sim=common["sim"] or "kinematic", overrides=overrides, study=stored.get("study"))
         trials.append(Trial(experiment, int(e["trial"]), cfg, str(e["run_dir"])))
     settings = {k: v for k, v in stored.items() if k not in ("trial", "commands")}
     return Plan(experiment, out, tuple(trials), settings)
@@ -387,7 +400,9 @@ def command_line(plan: Plan) -> str:
     args = ["experiment", plan.experiment, "--out", str(plan.out), "--trials", str(st["trials"]),
             "--first-trial", str(st["first_trial"]), "--evaluations", str(st["evaluations"])]
     if plan.experiment == "table1":
-        args += ["--algorithms", *st["algorithms"], "--spaces", *st["spaces"], "--policy", st["policy"]]
+        args += ["--algorithms", *st["algorithms"]]
+        args += ["--study", st["study"]] if st.get("study") else ["--spaces", *st["spaces"]]
+        args += ["--policy", st["policy"]]
     else:
         args += ["--policies", *st["policies"], "--algorithm", st["algorithm"]]
     args += ["--seed", str(st["seed"]), "--sim", st["sim"]]

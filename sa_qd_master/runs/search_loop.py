@@ -128,7 +128,7 @@ def replay_record(search: SearchBase, rec: EvaluationRecord) -> None:
             f"resume: replay diverged: id {eval_id} params {pending[eval_id].tolist()} "
             f"!= logged {list(rec.params)}"
         )
-    search.tell(eval_id, rec.assessment, search.space.measures_array(rec.measures))
+    search.tell(eval_id, search.space.objective(rec.assessment), search.space.measures_array(rec.measures))
 
 
 def rebuild_search(config: RunConfig, records: Iterable[EvaluationRecord]) -> SearchBase:
@@ -261,9 +261,13 @@ class _Loop:
 
     def options(self, eval_id: int) -> EvalOptions:
         c = self.config
+        seed = eval_seed(c.seed, eval_id)
+        stochastic = None if c.study_spec is None else c.study_spec.stochastic_options(seed)
         return EvalOptions(run_id=self.run_id, policy=c.policy, sim=c.sim, rate_hz=c.rate_hz,
-                           seed=eval_seed(c.seed, eval_id), advance_rule=c.advance_rule,
-                           tick_timeout_s=c.dispatch.tick_timeout_s, ready_timeout_s=c.dispatch.ready_timeout_s)
+                           seed=seed, advance_rule=c.advance_rule, stochastic=stochastic,
+                           tick_timeout_s=c.dispatch.tick_timeout_s, ready_timeout_s=c.dispatch.ready_timeout_s,
+                           study_digest=c.study_digest,
+                           measures=() if c.study_spec is None else c.study_spec.trace_measures())
 
     def submit(self, eval_id: int) -> None:
         flight = self.inflight[eval_id]
@@ -321,10 +325,12 @@ class _Loop:
         values, clipped = self.search.space.clip(o.measures)  # the run's ranges, not the worker's
         measures = {n: values[n] for n in self.search.space.measure_names}
         extra = {k: float(v) for k, v in values.items() if k not in measures}
+        space = self.search.space
+        assessment = space.assessment_value(o.assessment, o.measures)  # type: ignore[arg-type]
         record = EvaluationRecord(
             id=o.eval_id, run_id=self.run_id, issued_before_tell=self.search.n_issued,
             params=tuple(float(v) for v in flight.params), scenario=flight.scenario.to_dict(),
-            assessment=float(o.assessment),  # type: ignore[arg-type]
+            assessment=assessment,
             measures=measures, other_measures=extra, clipped=tuple(clipped),
             reached=bool(o.reached), collided=bool(o.collided), worker=o.worker_id,
             bag_path=o.bag_path, attempts=self.attempts.get(o.eval_id, 0) + 1,
@@ -333,8 +339,7 @@ class _Loop:
                             submitted_at=flight.submitted_at, recorded_at=now),
         )
         self.rd.append_evaluation(record)
-        self.search.tell(o.eval_id, float(o.assessment),  # type: ignore[arg-type]
-                         self.search.space.measures_array(measures))
+        self.search.tell(o.eval_id, space.objective(assessment), space.measures_array(measures))
         self.recorded.add(o.eval_id)
         self.bag_paths[o.eval_id] = o.bag_path
         self.attempts.pop(o.eval_id, None)
@@ -349,7 +354,10 @@ class _Loop:
         try:
             self.search.space.measures_array(o.measures)
             self.search.space.clip(o.measures)
-        except (ValueError, TypeError) as exc:
+            value = self.search.space.assessment_value(o.assessment, o.measures)
+            if not math.isfinite(value):
+                return f"malformed outcome: assessment {self.search.space.assessment} {value!r} is not finite"
+        except (ValueError, TypeError, KeyError) as exc:
             return f"malformed outcome: {exc}"
         return None
 

@@ -270,6 +270,18 @@ class BehaviourSpace:
     measures: tuple[MeasureSpec, ...]
     n_goals: int
     encoding: ParamEncoding = field(repr=True, compare=False)
+    #: the assessment: "time" (the episode's time to completion, the paper's), or a measure's name
+    assessment: str = "time"
+    #: assessment value -> archive objective (maximised); None: the value itself (the paper's)
+    objective_of: Any = field(default=None, repr=False, compare=False)
+
+    def assessment_value(self, time_s: float, measures: Mapping[str, float]) -> float:
+        """The assessment of an evaluation: its time [s], or its raw value of :attr:`assessment`."""
+        return float(time_s) if self.assessment == "time" else float(measures[self.assessment])
+
+    def objective(self, value: float) -> float:
+        """The archive's objective of an assessment value (identity unless a study says otherwise)."""
+        return float(value) if self.objective_of is None else float(self.objective_of(value))
 
     @property
     def measure_names(self) -> tuple[str, ...]:

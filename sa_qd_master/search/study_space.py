@@ -26,7 +26,7 @@ from sa_qd_master.search import spaces
 from sa_qd_worker.sim.study import DEFAULT_DISTURBANCES, Study, load_study
 from sa_qd_worker.sim.study_params import scenario_of, study_parameters
 
-__all__ = ["STUDIES_DIR", "STUDY_ALIASES", "StudyEncoding", "alias_study", "space_from_study"]
+__all__ = ["STUDIES_DIR", "STUDY_ALIASES", "StudyEncoding", "alias_study", "space_from_study", "study_summary"]
 
 STUDIES_DIR = Path(__file__).resolve().parent / "studies"
 #: ``(space, goals)`` -> the study file (in :data:`STUDIES_DIR`) the named space is an alias of.
@@ -102,5 +102,31 @@ def space_from_study(study: Study) -> spaces.BehaviourSpace:
         ValueError: nothing searched.
     """
     encoding = _paper_encoding(study) or StudyEncoding(study)
+    a = study.assessment
+    paper = a.name == "time" and a.direction == "minimise"  # the objective is the time itself
     return spaces.BehaviourSpace(name=study.name, measures=study.measures, n_goals=len(study.goals),
-                                 encoding=encoding)
+                                 encoding=encoding, assessment=a.name,
+                                 objective_of=None if paper else study.objective)
+
+
+def study_summary(study: Study) -> list[str]:
+    """What ``study`` resolves to, as lines: parameters and bounds, measures and archive size,
+    assessment and direction, the user, and what the episode cannot run yet."""
+    params = study_parameters(study)
+    rate = "the worker default" if study.rate_hz is None else f"{study.rate_hz:g} Hz"
+    lines = [f"study {study.name}: sha256 {study.digest()}",
+             f"  policy {study.policy}, rate {rate}, "
+             f"time limit {study.time_limit_s:g} s, robot {study.robot}",
+             f"  {len(study.goals)} goal(s), {len(study.obstacles)} obstacle(s); the user wants goal {study.user.goal}",
+             f"  parameters ({len(params)}): " + ", ".join(
+                 f"{p.name} [{p.low:g}, {p.high:g}]" for p in params),
+             "  measures: " + " x ".join(f"{m.name} [{m.low:g}, {m.high:g}] {m.bins} bins" for m in study.measures)
+             + f" = {study.cells} cells",
+             f"  assessment: {study.assessment.name}, {study.assessment.direction}"
+             + ("" if study.assessment.target is None else f" target {study.assessment.target:g}"),
+             f"  user: {study.user.waypoints} waypoints, advance rule {study.user.advance_rule}, gain "
+             f"{study.user.gain:g}" + (f"; stochastic: noise {study.user.noise:g} m/s, {study.user.repeats} "
+                                       f"repeats, {study.user.aggregate}" if study.user.stochastic else "")]
+    problems = study.unsupported()
+    lines += [f"  not runnable yet: {p}" for p in problems] if problems else ["  runnable: yes"]
+    return lines

@@ -12,7 +12,14 @@ from pathlib import Path
 
 from sa_qd_assist.policies.registry import POLICY_NAMES
 from sa_qd_worker.cli.flag_types import seconds
-from sa_qd_worker.cli.shared_flags import add_deprecated_spelling, add_policy_flag, add_sim_flag, add_transport_flag
+from sa_qd_worker.cli.shared_flags import (
+    add_deprecated_spelling,
+    add_policy_flag,
+    add_sim_flag,
+    add_study_flag,
+    add_transport_flag,
+    apply_study,
+)
 from sa_qd_worker.sim.human_model import ADVANCE_RULES, DEFAULT_ADVANCE_RULE
 
 POLICIES = POLICY_NAMES
@@ -27,6 +34,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help=f"the simulated user's waypoint-advance rule (default {DEFAULT_ADVANCE_RULE}: the "
                         "authors' rule plus a 2 cm reach radius; reference: the authors' rule exactly; "
                         "proximity: sa-qd's rule before issue 11)")
+    add_study_flag(p, what="the episode (the scenario must be one the study can make)")
     p.add_argument("--trace", metavar="OUT.json", help="write the per-tick trace here")
     p.add_argument("--plot", metavar="OUT.png", help="draw the scenario figure here")
     add_transport_flag(p, default="local", why="one episode in this process; ros: through a running sa-qd worker")
@@ -49,6 +57,11 @@ def run(args: argparse.Namespace) -> int:
 
     try:
         scenario = load_scenario(args.scenario)
+        study = apply_study(args, {"policy": "ho", "rate": None, "advance_rule": DEFAULT_ADVANCE_RULE})
+        if study is not None:
+            from sa_qd_worker.sim.study_params import check_scenario_fits
+
+            check_scenario_fits(study, scenario)
         rate = DEFAULT_RATE_HZ if args.rate is None else args.rate
         if not 1.0 <= rate <= 1000.0:
             raise ValueError(f"--rate: expected a rate in [1, 1000] Hz, got {rate}")
@@ -71,7 +84,8 @@ def run(args: argparse.Namespace) -> int:
         try:
             out = evaluate_over_ros(scenario, policy=args.policy,
                                     options={"rate_hz": rate, "sim": args.sim,
-                                             "advance_rule": args.advance_rule},
+                                             "advance_rule": args.advance_rule,
+                                             **({"study_digest": study.digest()} if study is not None else {})},
                                     timeout_s=args.request_timeout)
         except (RuntimeError, TimeoutError) as exc:
             print(f"sa-qd evaluate: {exc}", file=sys.stderr)

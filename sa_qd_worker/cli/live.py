@@ -31,7 +31,9 @@ from sa_qd_worker.cli.shared_flags import (
     add_namespace_flag,
     add_policy_flag,
     add_sim_flag,
+    add_study_flag,
     add_wait_timeout,
+    apply_study,
 )
 
 DEFAULT_NS = "/sa_qd/live"
@@ -50,6 +52,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--joy-config", default=str(CONFIG), help="joy teleop parameter YAML (default: the shipped one)")
     add_policy_flag(p, POLICY_NAMES, default="ho", help="assistance policy (default ho)")
     p.add_argument("--rate", type=float, default=None, metavar="HZ", help="control rate [Hz] (default 40)")
+    add_study_flag(p, what="the episode (the scenario must be one the study can make; you are its user)")
     add_sim_flag(p)
     add_namespace_flag(p, default=DEFAULT_NS, help=f"namespace of the nodes (default {DEFAULT_NS})")
     add_bag_flags(p, what="of this episode", old_no_bags="--no-bag")
@@ -64,6 +67,11 @@ def run(args: argparse.Namespace) -> int:
 
     try:
         scenario = load_scenario(args.scenario)
+        study = apply_study(args, {"policy": "ho", "rate": None})
+        if study is not None:
+            from sa_qd_worker.sim.study_params import check_scenario_fits
+
+            check_scenario_fits(study, scenario)
         rate = DEFAULT_RATE_HZ if args.rate is None else float(args.rate)
         if not 1.0 <= rate <= 1000.0:
             raise ValueError(f"--rate: expected a rate in [1, 1000] Hz, got {rate}")

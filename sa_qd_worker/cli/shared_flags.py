@@ -144,3 +144,37 @@ def add_progress_flag(p: argparse.ArgumentParser, *, default: bool, what: str, w
     if old_quiet:
         add_deprecated_spelling(p, "--quiet", action, "--no-progress")
     return action
+
+
+def add_study_flag(p: argparse.ArgumentParser, *, what: str) -> argparse.Action:
+    """``--study FILE``: a study file (docs/studies.md) that sets the policy, rate and user of ``what``."""
+    return p.add_argument("--study", metavar="FILE", default=None,
+                          help=f"study file (TOML, docs/studies.md): its policy, control rate and simulated user "
+                               f"set those of {what} (a different --policy / --rate beside it is an error)")
+
+
+def apply_study(args: argparse.Namespace, defaults: dict[str, Any]) -> Any:
+    """Read ``args.study`` and put its ``policy``, ``rate`` and ``advance_rule`` into ``args``.
+
+    Args:
+        defaults: ``{attribute: the flag's default}`` of the attributes ``args`` has of
+            ``policy``, ``rate``, ``advance_rule``; a value other than its default and the
+            study's is refused.
+    Returns:
+        the :class:`sa_qd_worker.sim.study.Study`, or None without ``--study``.
+    Raises:
+        ValueError: an invalid study, one the episode cannot run, or a conflicting flag (one line).
+    """
+    if getattr(args, "study", None) is None:
+        return None
+    from sa_qd_worker.sim.study import load_study
+
+    study = load_study(args.study)
+    study.check_runnable()
+    wanted = {"policy": study.policy, "rate": study.rate_hz, "advance_rule": study.user.advance_rule}
+    for attr, default in defaults.items():
+        given = getattr(args, attr)
+        if given != default and given != wanted[attr]:
+            raise ValueError(f"--{attr.replace('_', '-')} {given}: the study {args.study} sets {wanted[attr]!r}")
+        setattr(args, attr, wanted[attr])
+    return study

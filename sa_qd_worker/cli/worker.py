@@ -118,8 +118,26 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--executor", choices=EXECUTORS, default=DEFAULT_EXECUTOR,
                    help=f"rclpy executor of the worker process (default {DEFAULT_EXECUTOR}: measured faster)")
     add_wait_timeout(p, default=30.0, what="the worker's nodes to connect", old="--startup-timeout")
+    p.add_argument("--study", metavar="FILE", default=None,
+                   help="serve only requests made under this study file (the master's --study; its SHA-256 "
+                        "digest is checked per request). Without it: only requests made without one")
     p.add_argument("--ros-args", dest="ros_args", nargs=argparse.REMAINDER, default=[],
                    help="ROS arguments for every node (remapping -r, parameters -p)")
+
+
+def load_worker_study(path: str | None) -> tuple[str | None, str]:
+    """``(digest, name)`` of the worker's ``--study`` file, ``(None, "")`` without one.
+
+    Raises:
+        ValueError: the file is unreadable or invalid, or the episode cannot run it (one line).
+    """
+    if path is None:
+        return None, ""
+    from sa_qd_worker.sim.study import load_study
+
+    study = load_study(path)
+    study.check_runnable("ros")
+    return study.digest(), study.name
 
 
 class WorkerStack:
@@ -138,8 +156,11 @@ class WorkerStack:
     def __init__(self, *, worker_id: str, assist: str = "ho", nodes: str = DEFAULT_NODES,
                  bag_dir: Path | None = None, sim: str = "kinematic", ros_args: list[str] | None = None,
                  prefix: str | None = None, executor: str = DEFAULT_EXECUTOR, contract: str = "sa_qd",
-                 stepping: str = "sim-time", user_stamped: bool = False, robot_stamped: bool = False) -> None:
+                 stepping: str = "sim-time", user_stamped: bool = False, robot_stamped: bool = False,
+                 study: str | None = None) -> None:
         from sa_qd_worker.ros.worker_names import DEFAULT_WORKER_NS, worker_namespace
+
+        self.study_digest, self.study_name = load_worker_study(study)
 
         if assist not in ASSIST_CHOICES:
             raise ValueError(f"assist: expected one of {', '.join(ASSIST_CHOICES)}, got {assist!r}")
@@ -226,6 +247,7 @@ class WorkerStack:
             self._start_children(ns, external, relayed)
         self.worker = WorkerNode(arm, worker_id=self.worker_id, assist=self.assist, set_policy=set_policy,
                                  bag_dir=self.bag_dir, stepping=self.stepping, namespace=ns,
+                                 study_digest=self.study_digest, study_name=self.study_name,
                                  **(lean_node_kwargs() if self.layout == "inprocess" or external else {}))
         self.nodes.append(self.worker)
         if self.layout == "processes" and not external:
@@ -355,7 +377,7 @@ def run(args: argparse.Namespace) -> int:
         stack = WorkerStack(worker_id=worker_id, assist=args.policy, nodes=args.nodes, bag_dir=bag_dir,
                             sim=args.sim, ros_args=args.ros_args, prefix=args.namespace, executor=args.executor,
                             contract=args.contract, stepping=args.stepping, user_stamped=args.user_stamped,
-                            robot_stamped=args.robot_stamped)
+                            robot_stamped=args.robot_stamped, study=args.study)
     except ValueError as exc:
         print(f"sa-qd worker: {exc}", file=sys.stderr)
         return 2
@@ -368,6 +390,6 @@ def run(args: argparse.Namespace) -> int:
     print(json.dumps({"event": "ready", "worker_id": worker_id, "service": service,
                       "namespace": stack.namespace, "assist": args.policy, "nodes": args.nodes,
                       "contract": args.contract, "stepping": args.stepping if args.contract == "standard" else None,
-                      "executor": args.executor,
+                      "executor": args.executor, "study": stack.study_digest,
                       "bag_dir": str(bag_dir) if bag_dir else None}), flush=True)
     return stack.spin()

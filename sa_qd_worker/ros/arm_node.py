@@ -124,13 +124,15 @@ class EpisodeConfig:
         record_viz: with a recorder, also write the visualization topics (``/tf``,
             ``/tf_static``, ``/robot_description``, ``/scene_markers``; see
             :mod:`sa_qd_worker.ros.viz`). Never changes the episode.
+        extra_measures: episode-trace measures the result reports too (a study's).
     """
 
     def __init__(self, *, rate_hz: float = DEFAULT_RATE_HZ, lockstep: bool = True,
                  sim: str | None = None,
                  wait_human: bool = True, wait_assist: bool = True, need_belief: bool = True,
                  tick_timeout_s: float = 5.0, ready_timeout_s: float = 10.0,
-                 advance_rule: str = DEFAULT_ADVANCE_RULE, record_viz: bool = True) -> None:
+                 advance_rule: str = DEFAULT_ADVANCE_RULE, record_viz: bool = True,
+                 extra_measures: tuple[str, ...] = ()) -> None:
         for name, v in (("tick_timeout_s", tick_timeout_s), ("ready_timeout_s", ready_timeout_s)):
             if not (isinstance(v, (int, float)) and v > 0):
                 raise ValueError(f"{name}: expected a number > 0 [s], got {v!r}")
@@ -146,6 +148,7 @@ class EpisodeConfig:
         self.ready_timeout_s = float(ready_timeout_s)
         self.advance_rule = str(advance_rule)
         self.record_viz = bool(record_viz)
+        self.extra_measures = tuple(extra_measures)  # a study's episode-trace measures (sim/episode.py)
 
 
 class ArmNode(Node):
@@ -271,7 +274,8 @@ class ArmNode(Node):
         if self.busy:
             raise RuntimeError("start_episode() while an episode is running")
         arm = self.arm if config.sim in (None, self.sim) else shared_arm(config.sim)
-        self._ep = Episode(scenario, arm=arm, rate_hz=config.rate_hz, advance_rule=config.advance_rule)
+        self._ep = Episode(scenario, arm=arm, rate_hz=config.rate_hz, advance_rule=config.advance_rule,
+                           extra_measures=config.extra_measures)
         self._cfg = config
         self._inputs = TickInputs(lockstep=config.lockstep,
                                   need_user=config.wait_human and config.lockstep,

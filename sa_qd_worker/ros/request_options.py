@@ -16,6 +16,12 @@ ready_timeout_s    10          max wall time waiting for the nodes' ready signal
 policy             ""          same as the request's ``policy`` field (which wins)
 advance_rule       reference-near  the simulated user's waypoint-advance rule (sent to the human
                                node in ``EpisodeStart``)
+measures           []          episode-trace measures to report too (a study's; names of
+                               ``sa_qd_assist.core.measures.EPISODE_TRACE_MEASURES``)
+study_digest       ""          SHA-256 of the master's resolved study (``sa_qd_worker.sim.study``); a
+                               worker started with ``--study FILE`` serves only requests carrying
+                               its study's digest, one started without serves only requests
+                               without one (:func:`check_study`)
 token              ""          the run token (``$SA_QD_RUN_TOKEN`` of the client); a worker started
                                with one serves only requests that carry it (never recorded)
 =================  ==========  =======================================================
@@ -26,17 +32,19 @@ from __future__ import annotations
 import hmac
 import math
 import os
+import re
 from dataclasses import dataclass, field
 from typing import Any
 
 from sa_qd_assist.core.bounded_json import loads_bounded
+from sa_qd_assist.core.measures import EPISODE_TRACE_MEASURES
 from sa_qd_assist.policies.registry import POLICY_NAMES
 from sa_qd_worker.ros.bag import COMPRESSIONS
 from sa_qd_worker.sim.episode import DEFAULT_RATE_HZ, RATE_LIMITS_HZ, SIM_MODES
 from sa_qd_worker.sim.human_model import ADVANCE_RULES, DEFAULT_ADVANCE_RULE
 
 __all__ = ["ASSIST_CHOICES", "CONTRACTS", "MAX_OPTIONS_CHARS", "MAX_RUN_ID_CHARS", "MAX_TOKEN_CHARS", "STEPPING",
-           "TOKEN_ENV", "EvaluationOptions", "check_run_id", "check_token", "env_token", "parse_options",
+           "TOKEN_ENV", "EvaluationOptions", "check_run_id", "check_study", "check_token", "env_token", "parse_options",
            "resolve_policy"]
 
 #: Longest ``options_json`` accepted (the full set of options is ~200 characters).
@@ -71,11 +79,15 @@ class EvaluationOptions:
     ready_timeout_s: float = 10.0
     policy: str = ""
     advance_rule: str = DEFAULT_ADVANCE_RULE
+    study_digest: str = ""
+    measures: tuple[str, ...] = ()
     token: str = field(default="", repr=False)
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready dict of every option but the token (this dict goes into bags)."""
-        return {k: getattr(self, k) for k in self.__dataclass_fields__ if k != "token"}
+        """JSON-ready dict of every option but the token (this dict goes into bags); the study
+        digest only when given (a request without a study records what it did before)."""
+        return {k: getattr(self, k) for k in self.__dataclass_fields__
+                if k != "token" and not (k in ("study_digest", "measures") and not getattr(self, k))}
 
 
 def _positive(d: dict[str, Any], key: str, lo: float = 0.0, hi: float = math.inf, *, lo_open: bool = True) -> None:
@@ -148,7 +160,41 @@ def parse_options(text: str) -> EvaluationOptions:
         raise ValueError(f"options_json.token: expected a string of at most {MAX_TOKEN_CHARS} characters")
     if "policy" in d and not isinstance(d["policy"], str):
         raise ValueError(f"options_json.policy: expected a string, got {_short(d['policy'])}")
+    if "study_digest" in d and not (isinstance(d["study_digest"], str) and _DIGEST_RE.match(d["study_digest"])):
+        raise ValueError(f"options_json.study_digest: expected 64 lowercase hex digits (SHA-256), "
+                         f"got {_short(d['study_digest'])}")
+    if "measures" in d:
+        m = d["measures"]
+        if not (isinstance(m, list) and len(m) <= len(EPISODE_TRACE_MEASURES)
+                and all(isinstance(x, str) and x in EPISODE_TRACE_MEASURES for x in m)):
+            raise ValueError(f"options_json.measures: expected a list of {', '.join(EPISODE_TRACE_MEASURES)}, "
+                             f"got {_short(m)}")
+        d["measures"] = tuple(m)
     return EvaluationOptions(**d)
+
+
+_DIGEST_RE = re.compile(r"^[0-9a-f]{64}$")
+
+
+def check_study(given: str, expected: str | None, *, study_name: str = "") -> None:
+    """Refuse a request made under another study than the worker's.
+
+    Args:
+        given: the request's ``study_digest`` ("" = made without a study file).
+        expected: the digest of the worker's ``--study`` (None: started without one).
+        study_name: the worker's study name, for the message.
+    Raises:
+        ValueError: the digests differ (one line, both digests' first 12 digits).
+    """
+    if expected is None:
+        if given:
+            raise ValueError(f"study: the request was made under study {given[:12]}; this worker was started "
+                             "without --study (start it with the master's study file: sa-qd worker --study FILE)")
+        return
+    if given != expected:
+        made = f"study {given[:12]}" if given else "no study file"
+        raise ValueError(f"study: the request was made under {made}; this worker runs study {study_name!r} "
+                         f"{expected[:12]} (start the worker with the master's --study file)")
 
 
 def check_token(given: str, expected: str) -> None:

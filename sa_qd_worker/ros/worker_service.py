@@ -42,6 +42,7 @@ from sa_qd_worker.ros.request_options import (
     STEPPING,
     EvaluationOptions,
     check_run_id,
+    check_study,
     check_token,
     env_token,
     parse_options,
@@ -91,7 +92,7 @@ class WorkerNode(Node):
 
     def __init__(self, arm: ArmNode, *, worker_id: str, assist: str, set_policy: PolicySetter | None,
                  bag_dir: Path | None, stepping: str = "sim-time", node_name: str = "worker",
-                 **node_kwargs: Any) -> None:
+                 study_digest: str | None = None, study_name: str = "", **node_kwargs: Any) -> None:
         super().__init__(node_name, **node_kwargs)
         if stepping not in STEPPING:
             raise ValueError(f"stepping: expected one of {', '.join(STEPPING)}, got {stepping!r}")
@@ -100,6 +101,9 @@ class WorkerNode(Node):
         self.worker_id = worker_id
         self.assist = assist
         self._token = env_token()  # $SA_QD_RUN_TOKEN at start-up: serve only requests carrying it
+        #: the digest of the worker's --study (None: started without one; request_options.check_study)
+        self.study_digest = study_digest
+        self.study_name = study_name
         self.set_policy = set_policy
         self._current_policy = assist
         self.bag_dir = bag_dir
@@ -168,12 +172,14 @@ class WorkerNode(Node):
             check_run_id(req.run_id)
             job.opts = opts = parse_options(req.options_json)
             check_token(opts.token, self._token)
+            check_study(opts.study_digest, self.study_digest, study_name=self.study_name)
             job.policy = resolve_policy(req.policy or opts.policy, worker_assist=self.assist)
             job.scenario = Scenario.from_dict(cv.scenario_dict_from_msg(req.scenario))
             job.config = EpisodeConfig(rate_hz=opts.rate_hz, sim=opts.sim, lockstep=self.stepping == "sim-time",
                                        wait_assist=not self.arm.standard, need_belief=not self.arm.standard,
                                        tick_timeout_s=opts.tick_timeout_s, ready_timeout_s=opts.ready_timeout_s,
-                                       advance_rule=opts.advance_rule, record_viz=opts.record_viz)
+                                       advance_rule=opts.advance_rule, record_viz=opts.record_viz,
+                                       extra_measures=opts.measures)
         except ScenarioError as exc:
             self._refuse(job, cv.request_field(str(exc)))
             return

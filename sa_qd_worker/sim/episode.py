@@ -151,7 +151,16 @@ class Episode:
     """
 
     def __init__(self, scenario: Scenario, *, arm: Any, rate_hz: float = DEFAULT_RATE_HZ,
-                 trace: bool = False, advance_rule: str = DEFAULT_ADVANCE_RULE) -> None:
+                 trace: bool = False, advance_rule: str = DEFAULT_ADVANCE_RULE,
+                 extra_measures: tuple[str, ...] = ()) -> None:
+        bad = [m for m in extra_measures if m not in measures_mod.EPISODE_TRACE_MEASURES]
+        if bad:
+            raise ValueError(f"measures: {bad[0]!r} is not an episode-trace measure "
+                             f"({', '.join(measures_mod.EPISODE_TRACE_MEASURES)})")
+        if "min_obstacle_clearance" in extra_measures and scenario.obstacle is None:
+            raise ValueError("measures: 'min_obstacle_clearance' needs a scenario with an obstacle")
+        #: the trace measures this episode reports besides :func:`scenario_measures` (a study's)
+        self.extra_measures = tuple(dict.fromkeys(extra_measures))
         if advance_rule not in ADVANCE_RULES:
             raise ValueError(f"advance_rule: expected one of {', '.join(ADVANCE_RULES)}, got {advance_rule!r}")
         self.advance_rule = advance_rule
@@ -178,6 +187,11 @@ class Episode:
         if trace:
             self._trace = {k: [] for k in ("t", "ee_pos", "user_twist", "robot_twist", "belief")}
         arm.reset(self.scene)
+        #: with extra measures: the end effector after every tick (and at the start) [m], base
+        #: frame, and the belief and sim time of every tick that had one
+        self._track: dict[str, list] | None = None
+        if self.extra_measures:
+            self._track = {"pos": [list(arm.ee_pose_floats()[0])], "belief": [], "t": []}
         self._check_reached()
 
     def observe(self) -> Observation:
@@ -215,6 +229,8 @@ class Episode:
             raise ValueError(f"robot_twist: expected a finite (6,) array, got {twist!r}")
         if belief is not None:
             self._belief = np.array(belief, dtype=np.float64)
+            if self._track is not None:
+                self.note_belief(self._belief)
         if user_twist is not None:
             self._last_user = np.array(user_twist, dtype=np.float64)
         self._last_robot = twist
@@ -243,6 +259,12 @@ class Episode:
         self.arm.step_floats(robot_twist, self.dt)
         return self._ticked()
 
+    def note_belief(self, belief: Any) -> None:
+        """Keep this tick's (n_goals,) belief for the belief measures (before ``advance*``)."""
+        if self._track is not None:
+            self._track["belief"].append([float(b) for b in belief])
+            self._track["t"].append(self.tick * self.dt)
+
     def record_last(self, robot_twist: Any, belief: Any, user_twist: Any) -> None:
         """Keep what :meth:`advance` keeps of its last call: (6,), (n_goals,), (6,) values."""
         self._last_robot = np.array(robot_twist, dtype=np.float64)
@@ -252,6 +274,8 @@ class Episode:
     def _ticked(self) -> bool:
         """After the arm moved one period: count the tick, check contact, reach and time."""
         self.tick += 1
+        if self._track is not None:
+            self._track["pos"].append(list(self.arm.ee_pose_floats()[0]))
         if self.arm.obstacle_contact(ee_only=COLLISION_EE_ONLY):
             self.collided = True
             self.done = True
@@ -277,6 +301,26 @@ class Episode:
             return "timeout-deadlock"
         return "timeout"
 
+    def _trace_measures(self) -> dict[str, float]:
+        """The requested episode-trace measures (``core/measures.py``) of the tracked path and beliefs."""
+        tr, out = self._track, {}
+        assert tr is not None
+        pos = np.asarray(tr["pos"], dtype=np.float64)
+        n = self.scene.n_goals
+        beliefs = np.asarray(tr["belief"], dtype=np.float64).reshape(-1, n)
+        for name in self.extra_measures:
+            if name == "min_obstacle_clearance":
+                out[name] = measures_mod.min_obstacle_clearance(
+                    pos, np.asarray(self.scene.obstacle_center).reshape(1, 3), [self.scene.obstacle_radius])
+            elif name == "ee_path_length":
+                out[name] = measures_mod.ee_path_length(pos)
+            elif name == "belief_time":
+                out[name] = measures_mod.belief_time(beliefs, tr["t"], self.scenario.human_goal,
+                                                     never=self.time_limit_s)
+            elif name == "goal_changes":
+                out[name] = measures_mod.goal_changes(beliefs)
+        return out
+
     def _ends_at_other_goal(self) -> bool:
         """The end effector is within :data:`WRONG_GOAL_DISTANCE` of a grasp target of a goal
         other than the user's, and nearer to it than to any target of the user's goal."""
@@ -292,6 +336,8 @@ class Episode:
         assessment = self.tick * self.dt if self.reached else self.time_limit_s
         measures = {n: float(v) for n, v in scenario_measures(self.scenario, self.scene, self.collided,
                                                                     advance_rule=self.advance_rule).items()}
+        if self._track is not None:
+            measures.update(self._trace_measures())
         if self._belief is None:
             belief = [1.0 / self.scene.n_goals] * self.scene.n_goals
         else:
@@ -332,6 +378,7 @@ def _loop_floats(ep: Episode, human: Any, policy: Any) -> None:
     from sa_qd_assist.policies.inputs import unit_quat
 
     arm, isfinite, dt = ep.arm, math.isfinite, ep.dt
+    track = bool(ep.extra_measures)
     r = u = None
     while not ep.done:
         pos, quat = arm.ee_pose_floats()
@@ -339,6 +386,8 @@ def _loop_floats(ep: Episode, human: Any, policy: Any) -> None:
             raise ValueError(f"ee pose: expected finite values, got {pos} {quat}")
         u = human.command(pos[0], pos[1])
         r = policy.act_floats(pos, unit_quat(quat), u, dt)
+        if track:
+            ep.note_belief(policy.belief)
         ep.advance_floats(r)
     if r is not None:
         ep.record_last(r, policy.belief, u)
@@ -346,7 +395,8 @@ def _loop_floats(ep: Episode, human: Any, policy: Any) -> None:
 
 def run_episode(scenario: Scenario, policy_name: str, *, sim: str = "kinematic",
                 rate_hz: float = DEFAULT_RATE_HZ, arm: Any = None, trace: bool = False,
-                human: Any = None, advance_rule: str = DEFAULT_ADVANCE_RULE) -> EpisodeResult:
+                human: Any = None, advance_rule: str = DEFAULT_ADVANCE_RULE,
+                extra_measures: tuple[str, ...] = (), user_noise: float = 0.0, user_seed: int = 0) -> EpisodeResult:
     """Run one episode in this process (the in-process transport).
 
     Args:
@@ -356,13 +406,17 @@ def run_episode(scenario: Scenario, policy_name: str, *, sim: str = "kinematic",
         human: an object with ``act(ee_pos) -> (6,)``; the simulated human by default.
         advance_rule: the simulated human's waypoint-advance rule (ignored when ``human``
             is given, except that it is recorded in the result).
+        extra_measures: episode-trace measures to report too (a study's; ``measures.EPISODE_TRACE_MEASURES``).
+        user_noise, user_seed: the simulated user's per-tick noise std [m/s] and its seed (a
+            stochastic study's; 0: the paper's deterministic user).
     """
     from sa_qd_worker.sim.human_model import SimulatedHuman
 
     policy = make_policy(policy_name)
     ep = Episode(scenario, arm=arm if arm is not None else shared_arm(sim), rate_hz=rate_hz,
-                 trace=trace, advance_rule=advance_rule)
-    user = human if human is not None else SimulatedHuman(scenario, ep.scene, advance_rule=advance_rule)
+                 trace=trace, advance_rule=advance_rule, extra_measures=tuple(extra_measures))
+    user = human if human is not None else SimulatedHuman(scenario, ep.scene, advance_rule=advance_rule,
+                                                          noise_std=user_noise, seed=user_seed)
     policy.reset(ep.scene)
     if human is None and not trace and hasattr(ep.arm, "step_floats"):
         _loop_floats(ep, user, policy)
@@ -383,17 +437,23 @@ def evaluate_scenario(scenario_dict: dict[str, Any], options: dict[str, Any] | N
 
     Options: ``policy`` (default 'ho'), ``sim`` ('kinematic'), ``rate_hz`` (default rate),
     ``advance_rule`` (the simulated user's, default 'reference'; see
-    :mod:`sa_qd_worker.sim.human_model`).
+    :mod:`sa_qd_worker.sim.human_model`), ``measures`` (episode-trace measures to report too),
+    ``stochastic`` (a noisy user, K repeats: :func:`sa_qd_worker.sim.stochastic.evaluate_repeated`).
     Raises:
         ScenarioError / ValueError: bad scenario or options.
     """
     opts = dict(options or {})
-    unknown = set(opts) - {"policy", "sim", "rate_hz", "record", "advance_rule"}
+    unknown = set(opts) - {"policy", "sim", "rate_hz", "record", "advance_rule", "measures", "stochastic"}
     if unknown:
         raise ValueError(f"options: unknown key(s) {sorted(unknown)}; expected policy, sim, rate_hz, "
-                         "advance_rule")
+                         "advance_rule, measures, stochastic")
+    if opts.get("stochastic"):
+        from sa_qd_worker.sim.stochastic import evaluate_repeated
+
+        return evaluate_repeated(scenario_dict, opts)
     scenario = Scenario.from_dict(scenario_dict)
     rate = opts.get("rate_hz") or DEFAULT_RATE_HZ
     res = run_episode(scenario, opts.get("policy") or "ho", sim=opts.get("sim") or "kinematic",
-                      rate_hz=float(rate), advance_rule=opts.get("advance_rule") or DEFAULT_ADVANCE_RULE)
+                      rate_hz=float(rate), advance_rule=opts.get("advance_rule") or DEFAULT_ADVANCE_RULE,
+                      extra_measures=tuple(opts.get("measures") or ()))
     return res.to_dict()

@@ -143,7 +143,14 @@ class SimulatedHuman:
     """
 
     def __init__(self, scenario: Scenario, scene: Scene, *,
-                 advance_rule: str = DEFAULT_ADVANCE_RULE) -> None:
+                 advance_rule: str = DEFAULT_ADVANCE_RULE, noise_std: float = 0.0, seed: int = 0) -> None:
+        if not (math.isfinite(noise_std) and 0.0 <= noise_std <= 1.0):
+            raise ValueError(f"noise_std: expected a value in [0, 1] m/s, got {noise_std!r}")
+        #: a stochastic user (a study's ``[user.stochastic]``): per-tick Gaussian noise of this std
+        #: [m/s] on the commanded horizontal velocity, drawn from ``default_rng(seed)``; 0 = the
+        #: paper's deterministic user (no draw at all)
+        self.noise_std = float(noise_std)
+        self._rng = np.random.default_rng(seed) if noise_std > 0.0 else None
         if advance_rule not in ADVANCE_RULES:
             raise ValueError(f"advance_rule: expected one of {', '.join(ADVANCE_RULES)}, "
                              f"got {advance_rule!r}")
@@ -275,4 +282,7 @@ class SimulatedHuman:
         if reference and self._index < len(self._wp) - 1 and \
                 (wx < x or norm < self._advance_speed):
             self._index += 1
+        if self._rng is not None:
+            nx, ny = self._rng.normal(0.0, self.noise_std, 2).tolist()
+            return (USER_TRANSLATION_SCALE * cx + nx, USER_TRANSLATION_SCALE * cy + ny, 0.0, 0.0, 0.0, 0.0)
         return (USER_TRANSLATION_SCALE * cx, USER_TRANSLATION_SCALE * cy, 0.0, 0.0, 0.0, 0.0)

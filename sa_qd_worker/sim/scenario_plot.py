@@ -76,3 +76,47 @@ def plot_episode(scenario: Scenario, trace: dict[str, Any], result: dict[str, An
         if os.path.exists(tmp):
             os.unlink(tmp)
     return out
+
+
+def plot_layout(layout: Any, out_path: str | os.PathLike[str], *, title: str = "") -> Path:
+    """Draw a study's sampled layout top-down to a PNG at ``out_path`` (written atomically).
+
+    Args:
+        layout: a :class:`sa_qd_worker.sim.study_params.Layout` (goals (x, y, z), obstacles
+            (x, y, radius), paper frame [m]); each goal's height is written beside it.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(5.5, 4.8))
+    colours = ["tab:green", "tab:orange", "tab:purple", "tab:brown", "tab:pink", "tab:olive"]
+    ax.add_patch(plt.Rectangle((0, 0), 0.25, 0.2, fill=False, ls=":", color="grey", label="goal region"))
+    for i, (gx, gy, gz) in enumerate(layout.goals):
+        human = i == layout.user_goal
+        ax.add_patch(plt.Circle((gx, gy), frame.BOTTLE_RADIUS, color=colours[i % len(colours)],
+                                alpha=0.9 if human else 0.45))
+        ax.annotate(f"g{i}{' (user)' if human else ''} z={gz:.2f}", (gx, gy + 0.035), ha="center", fontsize=7)
+    for j, (ox, oy, r) in enumerate(layout.obstacles):
+        ax.add_patch(plt.Circle((ox, oy), r, color="tab:red", alpha=0.35, label="obstacle" if j == 0 else None))
+    ax.plot([frame.START_X], [frame.START_Y], "bo", ms=5, label="end-effector start")
+    ax.set_xlim(-0.1, 0.35)
+    ax.set_ylim(min(frame.START_Y - 0.04, -0.15), 0.3)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x, lateral [m]")
+    ax.set_ylabel("y, depth [m]")
+    ax.legend(fontsize=7, loc="lower left")
+    ax.set_title(title or "sampled scenario", fontsize=9)
+    fig.tight_layout()
+    out = Path(out_path)
+    fd, tmp = tempfile.mkstemp(dir=out.parent or ".", suffix=".png.tmp")
+    os.close(fd)
+    try:
+        fig.savefig(tmp, dpi=110, format="png")
+        os.replace(tmp, out)
+    finally:
+        plt.close(fig)
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+    return out

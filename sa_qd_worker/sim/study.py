@@ -262,9 +262,49 @@ class Study:
         """Archive cells: the product of the measures' bins."""
         return math.prod(m.bins for m in self.measures)
 
-    def unsupported(self) -> list[str]:
+    def trace_measures(self) -> tuple[str, ...]:
+        """The episode-trace measures the axes and the assessment need (sent to the workers)."""
+        names = [m.name for m in self.measures] + [self.assessment.name]
+        return tuple(dict.fromkeys(n for n in names if n in measures.EPISODE_TRACE_MEASURES))
+
+    def assessment_range(self) -> tuple[float, float]:
+        """``(low, high)`` of the assessment: [0, time limit] s for time, else the library's range."""
+        if self.assessment.name == "time":
+            return 0.0, self.time_limit_s
+        spec = measures.MEASURE_SPECS[self.assessment.name]
+        return spec.low, spec.high
+
+    def objective(self, value: float) -> float:
+        """The archive's objective (maximised) of an assessment ``value``, >= 0 inside the range.
+
+        With ``(lo, hi)`` = :meth:`assessment_range` and ``v`` the value clipped into it:
+        ``minimise`` (search for the worst performance) gives ``v - lo`` for an assessment
+        where lower is better (time: the objective is the time itself, as the paper's) and
+        ``hi - v`` where higher is better (:data:`HIGHER_IS_BETTER`: the smallest clearance
+        scores highest); ``maximise`` the reverse; ``match`` gives ``(hi - lo) - |v - target|``.
+        """
+        lo, hi = self.assessment_range()
+        v = min(max(float(value), lo), hi)
+        direction = self.assessment.direction
+        if direction == "match":
+            return (hi - lo) - abs(v - float(self.assessment.target))  # type: ignore[arg-type]
+        worst = direction == "minimise"
+        lower_better = self.assessment.name not in HIGHER_IS_BETTER
+        return v - lo if worst == lower_better else hi - v
+
+    def stochastic_options(self, seed: int) -> dict[str, Any] | None:
+        """The ``stochastic`` episode option of an evaluation with ``seed`` (None: a deterministic user)."""
+        u = self.user
+        if not u.stochastic:
+            return None
+        return {"noise": u.noise, "repeats": u.repeats, "aggregate": u.aggregate, "quantile": u.quantile,
+                "seed": int(seed), "assessment": self.assessment.name,
+                "higher_is_better": self.assessment.name in HIGHER_IS_BETTER}
+
+    def unsupported(self, transport: str = "local") -> list[str]:
         """What this study declares that the episode cannot simulate yet, one line each
-        naming the key (empty: the study runs). Checked by every command that runs it."""
+        naming the key (empty: the study runs); ``transport`` ``ros``: also what ROS workers
+        cannot run yet. Checked by every command that runs it."""
         out = []
         if self.robot != "jaco2":
             out.append(f"robot.name: robot {self.robot!r} needs sa_qd_worker.sim.robots "
@@ -289,25 +329,24 @@ class Study:
             out.append(f"user.waypoints: {self.user.waypoints}; the simulated user has {N_INTERMEDIATE} today")
         if self.user.gain != HUMAN_GAIN:
             out.append(f"user.gain: {self.user.gain:g}; only {HUMAN_GAIN:g} is simulated yet")
-        if self.user.stochastic:
-            out.append("user.stochastic: the noisy, repeated user is not simulated yet")
-        for m in self.measures:
-            if m.name in measures.EPISODE_TRACE_MEASURES:
-                out.append(f"measures: {m.name!r} is not computed by the episode yet")
-        if self.assessment.name != "time" and self.assessment.name in measures.EPISODE_TRACE_MEASURES:
-            out.append(f"assessment.name: {self.assessment.name!r} is not computed by the episode yet")
-        if self.assessment.name != "time" or self.assessment.direction != "minimise":
-            out.append("assessment: only time, minimise, is wired to the search yet")
+        if self.user.stochastic and transport == "ros":
+            out.append("user.stochastic: a stochastic user runs in-process only yet (--transport local)")
+        need = measures.MEASURE_NEEDS.get(self.assessment.name)
+        if (need == "obstacle" and not self.obstacles) or (need == "goals>=2" and len(self.goals) < 2):
+            out.append(f"assessment.name: {self.assessment.name!r} needs "
+                       f"{'an obstacle' if need == 'obstacle' else 'at least 2 goals'}")
         return out
 
-    def check_runnable(self) -> None:
+    def check_runnable(self, transport: str = "local") -> None:
         """Raise :class:`StudyError` with the first line of :meth:`unsupported`, if any."""
-        problems = self.unsupported()
+        problems = self.unsupported(transport)
         if problems:
             raise StudyError(problems[0])
 
 
 _BOTTLE_SIZE = (frame.BOTTLE_RADIUS, frame.BOTTLE_HEIGHT)
+#: Assessments where a higher value is a better performance (the others: lower is better).
+HIGHER_IS_BETTER: tuple[str, ...] = ("min_obstacle_clearance",)
 _TOP = ("name", "description", "policy", "rate_hz", "time_limit_s", "robot", "goals", "obstacles",
         "user", "measures", "assessment")
 

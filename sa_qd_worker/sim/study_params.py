@@ -16,7 +16,7 @@ from dataclasses import dataclass
 from sa_qd_assist.core.scenario import Obstacle, Scenario
 from sa_qd_worker.sim.study import Coordinate, Study
 
-__all__ = ["StudyParam", "scenario_of", "study_parameters"]
+__all__ = ["Layout", "StudyParam", "check_scenario_fits", "layout_of", "scenario_of", "study_parameters"]
 
 
 @dataclass(frozen=True)
@@ -52,12 +52,26 @@ def study_parameters(study: Study) -> tuple[StudyParam, ...]:
     return tuple(out)
 
 
-def scenario_of(study: Study, params: Sequence[float]) -> Scenario:
-    """The scenario of the parameter vector ``params`` (len = number of parameters) [m].
+@dataclass(frozen=True)
+class Layout:
+    """Every coordinate of one parameter vector, whatever the episode supports [m], paper frame.
+
+    Attributes:
+        goals: ((x, y, z), ...) per goal. obstacles: ((x, y, radius), ...) per sphere.
+        disturbances: (waypoints,) lateral shifts. user_goal: index of the user's goal.
+    """
+
+    goals: tuple[tuple[float, float, float], ...]
+    obstacles: tuple[tuple[float, float, float], ...]
+    disturbances: tuple[float, ...]
+    user_goal: int
+
+
+def layout_of(study: Study, params: Sequence[float]) -> Layout:
+    """The :class:`Layout` of the parameter vector ``params`` (len = number of parameters).
 
     Raises:
-        ValueError: wrong length; ScenarioError: a value the scenario refuses (the study's
-            ``unsupported()`` lists what the episode cannot take).
+        ValueError: wrong length.
     """
     n = len(study_parameters(study))
     if len(params) != n:
@@ -67,14 +81,56 @@ def scenario_of(study: Study, params: Sequence[float]) -> Scenario:
     def take(c: Coordinate) -> float:
         return next(it) if c.searched else c.low
 
-    goals = []
-    for g in study.goals:
-        x, y, _z = take(g.x), take(g.y), take(g.z)
-        goals.append((x, y))
-    obstacles = [Obstacle(x=take(o.x), y=take(o.y), radius=take(o.radius)) for o in study.obstacles]
+    goals = tuple((take(g.x), take(g.y), take(g.z)) for g in study.goals)
+    obstacles = tuple((take(o.x), take(o.y), take(o.radius)) for o in study.obstacles)
     d = study.user.disturbances
     dist = tuple(take(d) for _ in range(study.user.waypoints))
-    if len(obstacles) > 1:
+    return Layout(goals=goals, obstacles=obstacles, disturbances=dist, user_goal=study.user.goal)
+
+
+def scenario_of(study: Study, params: Sequence[float]) -> Scenario:
+    """The scenario of the parameter vector ``params`` (len = number of parameters) [m].
+
+    Raises:
+        ValueError: wrong length, or more than one obstacle; ScenarioError: a value the
+            scenario refuses (the study's ``unsupported()`` lists what the episode cannot take).
+    """
+    lay = layout_of(study, params)
+    if len(lay.obstacles) > 1:
         raise ValueError("obstacles: the scenario holds at most 1 obstacle today (study.unsupported())")
-    return Scenario(goals=tuple(goals), human_goal=study.user.goal, disturbances=dist,
-                    obstacle=obstacles[0] if obstacles else None)
+    obstacle = Obstacle(*lay.obstacles[0]) if lay.obstacles else None
+    return Scenario(goals=tuple((x, y) for x, y, _ in lay.goals), human_goal=lay.user_goal,
+                    disturbances=lay.disturbances, obstacle=obstacle)
+
+
+def check_scenario_fits(study: Study, scenario: Scenario) -> None:
+    """Refuse a scenario the study cannot produce (a scenario file run under ``--study``).
+
+    Raises:
+        ValueError: the first field that differs from the study's fixed value or lies outside
+            its searched range, named as in the scenario file (``goals[1][0]``, ``obstacle.x``, ...).
+    """
+    def fits(value: float, c: Coordinate, field: str) -> None:
+        if c.searched and not c.low <= value <= c.high:
+            raise ValueError(f"{field}: {value:g} outside the study's [{c.low:g}, {c.high:g}]")
+        if not c.searched and value != c.low:
+            raise ValueError(f"{field}: {value:g}, the study fixes it at {c.low:g}")
+
+    if scenario.n_goals != len(study.goals):
+        raise ValueError(f"goals: {scenario.n_goals} goals, the study has {len(study.goals)}")
+    for i, ((x, y), g) in enumerate(zip(scenario.goals, study.goals, strict=True)):
+        fits(x, g.x, f"goals[{i}][0]")
+        fits(y, g.y, f"goals[{i}][1]")
+    if scenario.human_goal != study.user.goal:
+        raise ValueError(f"human_goal: {scenario.human_goal}, the study's user wants goal {study.user.goal}")
+    if (scenario.obstacle is not None) != bool(study.obstacles):
+        raise ValueError(f"obstacle: the study has {len(study.obstacles)}, the scenario "
+                         f"{'one' if scenario.obstacle is not None else 'none'}")
+    if scenario.obstacle is not None:
+        o = study.obstacles[0]
+        for key, c in (("x", o.x), ("y", o.y), ("radius", o.radius)):
+            fits(getattr(scenario.obstacle, key), c, f"obstacle.{key}")
+    if len(scenario.disturbances) != study.user.waypoints:
+        raise ValueError(f"disturbances: {len(scenario.disturbances)}, the study's user has {study.user.waypoints}")
+    for i, d in enumerate(scenario.disturbances):
+        fits(d, study.user.disturbances, f"disturbances[{i}]")
