@@ -91,7 +91,9 @@ class Replayer:
             res = run_episode(scen, policy, sim=run.config.sim, rate_hz=run.config.rate_hz or DEFAULT_RATE_HZ,
                               trace=True)
             self.count += 1
-            logged = None if (modified or policy != run.config.policy) else rec.assessment
+            study = run.config.study_spec  # a study's other assessment or noisy user: the replay is not it
+            other = study is not None and (study.assessment.name != "time" or study.user.stochastic)
+            logged = None if (modified or policy != run.config.policy or other) else rec.assessment
             self._cache[key] = Replay(run, int(eval_id), policy, scen, res, logged)
         return self._cache[key]
 

@@ -33,6 +33,16 @@ def _reachable(space_key: tuple) -> float | None:
     return reachable_share(make_space(name, goals=goals, ranges=dict(ranges), bins=dict(bins)))
 
 
+def _study_reachable(space) -> float | None:
+    """The reachable share of a study's space (None where it needs episodes, or is not computable)."""
+    from sa_qd_master.search.reachable_cells import reachable_share
+
+    try:
+        return reachable_share(space)
+    except (ValueError, KeyError, TypeError):
+        return None
+
+
 def _space_key(run) -> tuple:
     sp = run.space
     return (sp.name, sp.n_goals, tuple((m.name, (m.low, m.high)) for m in sp.measures),
@@ -76,7 +86,7 @@ def section_surrogate(ctx: ReportContext) -> None:
         if not keys:
             continue
         first = ctx.cells[(label, *keys[0])][0]
-        share = _reachable(_space_key(first))
+        share = _reachable(_space_key(first)) if first.config.study_spec is None else _study_reachable(first.space)
         d(f"**{SPACE_TITLES.get(label, label)}** (`{label}`); reachable cells: "
           + (f"{100 * share:.1f}%" if share is not None else "not computable without episodes") + ".", "")
         finals = {k: float(np.mean([ctx.metrics[str(r.path)]["coverage"] for r in ctx.cells[(label, *k)]]))

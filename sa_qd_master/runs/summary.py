@@ -28,9 +28,9 @@ __all__ = ["SUMMARY_FILE", "SUMMARY_FORMAT", "is_summary", "read_summary", "writ
 SUMMARY_FILE = "summary.json"
 SUMMARY_FORMAT = "sa-qd-summary-1"
 _COPIED = ("config.toml", "progress.csv", "elites.csv")
-#: Written by newer versions only: the code and libraries that made the run, the
+#: Written by newer versions only: the code and libraries that made the run, the study file (a study run),
 #: algorithm's own figures.
-_COPIED_IF_PRESENT = ("provenance.json", "search_stats.json")
+_COPIED_IF_PRESENT = ("provenance.json", "search_stats.json", "study.toml")
 _MAX_BYTES = 4 * 1024 * 1024
 
 

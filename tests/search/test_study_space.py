@@ -74,6 +74,11 @@ def test_search_from_the_file_is_bit_identical(tmp_path, space, goals, policy, a
     a, b = _evaluations(runs[0]), _evaluations(runs[1])
     assert len(a) == n and a == b
     assert (runs[1] / "study.toml").read_bytes() == study_file.read_bytes()
+    from sa_qd_master.runs.config import load_config
+    from sa_qd_master.runs.summary import write_summary
+
+    summary = write_summary(runs[1], tmp_path / "summary")  # a committed summary keeps the study too
+    assert load_config(summary / "config.toml").study_digest == alias_study(space, goals).digest()
     with np.load(runs[0] / "archive.npz") as za, np.load(runs[1] / "archive.npz") as zb:
         for key in ("index", "solution", "objective", "measures"):
             assert np.array_equal(za[key], zb[key])
