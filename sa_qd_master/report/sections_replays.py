@@ -90,10 +90,16 @@ def _describe(ctx: ReportContext, tag: str, rep: Replay, how: str) -> None:
     plot_replay(rep, path, title)
     meas = {**rec.measures, **rec.other_measures}
     mtext = ", ".join(f"{k} {v:.4g}" for k, v in sorted(meas.items()))
-    match = ("re-run time equals the logged time" if rep.matches_log
-             else f"re-run time differs from the logged {rep.logged:.2f} s")
+    if rep.logged is None:  # a study's other assessment or noisy user: one deterministic re-run of the time
+        match = "re-run deterministically (the logged assessment is the study's, not this run's time)"
+    else:
+        match = ("re-run time equals the logged time" if rep.matches_log
+                 else f"re-run time differs from the logged {rep.logged:.2f} s")
+    study = r.config.study_spec
+    aname = "time" if study is None else study.assessment.name
+    logged = f"logged time {rec.assessment:.2f} s" if aname == "time" else f"logged {aname} {rec.assessment:.4g}"
     d(f"Evaluation id **{rep.eval_id}** of `{shown(r.path)}` ({how}); "
-      f"logged time {rec.assessment:.2f} s, "
+      f"{logged}, "
       f"re-run ({rep.policy}, {r.config.sim}, {res.rate_hz:g} Hz): **{res.outcome}** after "
       f"{res.assessment:.2f} s, final belief [{', '.join(f'{b:.3f}' for b in res.final_belief)}] "
       f"(human's goal g{rep.scenario.human_goal}); {match}.", "")

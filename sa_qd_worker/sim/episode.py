@@ -447,13 +447,17 @@ def evaluate_scenario(scenario_dict: dict[str, Any], options: dict[str, Any] | N
     if unknown:
         raise ValueError(f"options: unknown key(s) {sorted(unknown)}; expected policy, sim, rate_hz, "
                          "advance_rule, measures, stochastic")
+    scenario = Scenario.from_dict(scenario_dict)
+    rate = opts.get("rate_hz") or DEFAULT_RATE_HZ
+
+    def run_one(noise: float = 0.0, seed: int = 0) -> dict[str, Any]:
+        return run_episode(scenario, opts.get("policy") or "ho", sim=opts.get("sim") or "kinematic",
+                           rate_hz=float(rate), advance_rule=opts.get("advance_rule") or DEFAULT_ADVANCE_RULE,
+                           extra_measures=tuple(opts.get("measures") or ()), user_noise=noise,
+                           user_seed=seed).to_dict()
+
     if opts.get("stochastic"):
         from sa_qd_worker.sim.stochastic import evaluate_repeated
 
-        return evaluate_repeated(scenario_dict, opts)
-    scenario = Scenario.from_dict(scenario_dict)
-    rate = opts.get("rate_hz") or DEFAULT_RATE_HZ
-    res = run_episode(scenario, opts.get("policy") or "ho", sim=opts.get("sim") or "kinematic",
-                      rate_hz=float(rate), advance_rule=opts.get("advance_rule") or DEFAULT_ADVANCE_RULE,
-                      extra_measures=tuple(opts.get("measures") or ()))
-    return res.to_dict()
+        return evaluate_repeated(opts["stochastic"], run_one)
+    return run_one()

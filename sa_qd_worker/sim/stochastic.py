@@ -13,12 +13,10 @@ nearest the aggregate (the first such). ``repeats`` lists every repeat's assessm
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
-
-from sa_qd_assist.core.scenario import Scenario
 
 __all__ = ["AGGREGATES", "aggregate", "evaluate_repeated", "repeat_seed"]
 
@@ -55,16 +53,18 @@ def repeat_seed(seed: int, k: int) -> int:
     return int(np.random.SeedSequence([int(seed), int(k)]).generate_state(1)[0])
 
 
-def evaluate_repeated(scenario_dict: Mapping[str, Any], options: Mapping[str, Any]) -> dict[str, Any]:
-    """``evaluate_scenario`` of a stochastic user: ``options["stochastic"]`` is ``{noise [m/s],
-    repeats, aggregate, quantile, seed, assessment ("time" or a measure), higher_is_better}``.
+def evaluate_repeated(stochastic: Mapping[str, Any], run_one: Callable[[float, int], dict[str, Any]]) -> dict[str, Any]:
+    """The result dict of a stochastic user's evaluation (``evaluate_scenario``'s ``stochastic`` option).
 
+    Args:
+        stochastic: ``{noise [m/s], repeats, aggregate, quantile, seed, assessment ("time" or a
+            measure), higher_is_better}``.
+        run_one: ``run_one(noise, seed)`` -> one episode's result dict (the scenario's, with a
+            user of that noise and seed).
     Raises:
-        ValueError: a bad stochastic option or episode option.
+        ValueError: a bad stochastic option.
     """
-    from sa_qd_worker.sim.episode import DEFAULT_ADVANCE_RULE, DEFAULT_RATE_HZ, run_episode
-
-    st = dict(options["stochastic"])
+    st = dict(stochastic)
     unknown = sorted(set(st) - set(_KEYS))
     if unknown:
         raise ValueError(f"options.stochastic: unknown key(s) {unknown}; expected {', '.join(_KEYS)}")
@@ -73,16 +73,8 @@ def evaluate_repeated(scenario_dict: Mapping[str, Any], options: Mapping[str, An
         raise ValueError(f"options.stochastic.repeats: expected an int in [1, 20], got {repeats!r}")
     if not (math.isfinite(noise) and 0.0 <= noise <= 0.05):
         raise ValueError(f"options.stochastic.noise: expected a value in [0, 0.05] m/s, got {noise!r}")
-    scenario = Scenario.from_dict(scenario_dict)
     name = str(st.get("assessment", "time"))
-    results = []
-    for k in range(repeats):
-        res = run_episode(scenario, options.get("policy") or "ho", sim=options.get("sim") or "kinematic",
-                          rate_hz=float(options.get("rate_hz") or DEFAULT_RATE_HZ),
-                          advance_rule=options.get("advance_rule") or DEFAULT_ADVANCE_RULE,
-                          extra_measures=tuple(options.get("measures") or ()), user_noise=noise,
-                          user_seed=repeat_seed(int(st.get("seed", 0)), k))
-        results.append(res.to_dict())
+    results = [run_one(noise, repeat_seed(int(st.get("seed", 0)), k)) for k in range(repeats)]
     scores = [r["assessment"] if name == "time" else r["measures"][name] for r in results]
     value = aggregate(scores, str(st.get("aggregate", "mean")), quantile=float(st.get("quantile", 0.5)),
                       higher_is_better=bool(st.get("higher_is_better", False)))
