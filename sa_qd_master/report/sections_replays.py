@@ -72,8 +72,9 @@ def section_timeouts(ctx: ReportContext) -> None:
             rep = ctx.replayer(r, int(i))
             counts[rep.result.outcome] = counts.get(rep.result.outcome, 0) + 1
             match += bool(rep.matches_log)
+        comparable = all(ctx.replayer(r, int(i)).logged is not None for i in ids)  # not for a study's other score
         rows.append([r.name, f"{len(at_limit)} of {len(el)}", str(len(ids)),
-                     *[str(counts[o]) for o in OUTCOMES], f"{match} of {len(ids)}"])
+                     *[str(counts[o]) for o in OUTCOMES], f"{match} of {len(ids)}" if comparable else "n/a (study)"])
         ctx.data["timeouts"].append({"run": shown(r.path), "at_limit": len(at_limit), "rerun": len(ids),
                                       "outcomes": counts, "matches_log": match})
     d.table(["archive", "elites at the time limit" + " (no collision, obstacle)", "re-run", *OUTCOMES,
