@@ -183,7 +183,8 @@ class ArmNode(Node):
         if self.busy:
             raise RuntimeError("start_episode() while an episode is running")
         arm = self.arm if config.sim in (None, self.sim) else shared_arm(config.sim, self.robot)
-        self._ep = Episode(scenario, arm=arm, rate_hz=config.rate_hz, advance_rule=config.advance_rule)
+        self._ep = Episode(scenario, arm=arm, rate_hz=config.rate_hz, advance_rule=config.advance_rule,
+                           extra_measures=config.extra_measures)
         self._cfg = config
         self._inputs = TickInputs(lockstep=config.lockstep,
                                   need_user=config.wait_human and config.lockstep,
