@@ -307,8 +307,8 @@ class Study:
         cannot run yet. Checked by every command that runs it."""
         out = []
         if self.robot != "jaco2":
-            out.append(f"robot.name: robot {self.robot!r} needs sa_qd_worker.sim.robots "
-                       "(the second robot, issue 23.5, not merged here)")
+            out.append(f"robot.name: robot {self.robot!r} from a study is not wired to the episode yet "
+                       "(sa-qd worker / evaluate --robot panda runs the Panda without a study)")
         if len(self.goals) > 3:
             out.append(f"goals: {len(self.goals)} goals; the episode simulates 1 to 3 today")
         for i, g in enumerate(self.goals):

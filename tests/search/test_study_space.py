@@ -100,7 +100,7 @@ def test_run_config_takes_the_study(tmp_path) -> None:
     unsupported = tmp_path / "panda.toml"
     text = path.read_text().replace('policy = "blend-timid"', 'policy = "blend-timid"\n[robot]\nname = "panda"', 1)
     unsupported.write_text(text)
-    with pytest.raises(ConfigError, match=r"robot 'panda' needs sa_qd_worker.sim.robots"):
+    with pytest.raises(ConfigError, match=r"robot 'panda' from a study is not wired"):
         RunConfig(study=str(unsupported))
 
 

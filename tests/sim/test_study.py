@@ -136,7 +136,7 @@ def test_parameters_follow_the_searched_coordinates() -> None:
 def test_unsupported_features_are_named() -> None:
     text = BASE + "".join("\n[[goals]]\nx = 0.1\ny = 0.1\nz = 0.1" for _ in range(2))
     problems = parse_study(text + "\n[user.stochastic]\nrepeats = 5\n[robot]\nname = \"panda\"").unsupported("ros")
-    assert problems[0].startswith("robot.name: robot 'panda' needs sa_qd_worker.sim.robots")
+    assert problems[0].startswith("robot.name: robot 'panda' from a study is not wired")
     assert any(p.startswith("goals: 4 goals") for p in problems)
     assert any(p.startswith("goals[2].z") for p in problems)
     assert any(p.startswith("user.stochastic") for p in problems)
