@@ -1,5 +1,8 @@
 """A study file: the scene, the simulated user, the measures and the assessment of a search.
 
+(Over 500 lines on purpose: every key of the file, its bound and its one-line error in one
+place; the parameter vector is :mod:`.study_params`.)
+
 A study is a strict TOML file (the run config's schema machinery,
 :mod:`sa_qd_assist.core.config_schema`): an unknown key, a wrong type or a value out of range
 raises :class:`StudyError`, one line starting with the key (``goals[1].x: ...``). A
