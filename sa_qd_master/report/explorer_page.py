@@ -2,8 +2,10 @@
 
 :func:`write_explorer` re-runs every elite of the runs (for the paths and the outcome
 classes, :mod:`sa_qd_master.report.explorer_data`), embeds the data as JSON, plotly.js
-from the ``plotly`` wheel (once) and the page's own script (``explorer.js``), and writes
-the page atomically. The page needs no network: it opens from ``file://``.
+(once: the cartesian partial bundle vendored in ``assets/plotly-cartesian/``, the same
+plotly.js release as the ``plotly`` wheel's full bundle, a third of its size; see its
+README) and the page's own script (``explorer.js``), and writes the page atomically. The
+page needs no network: it opens from ``file://``.
 """
 
 from __future__ import annotations
@@ -21,12 +23,14 @@ from sa_qd_assist.core.bounded_json import load_file_bounded
 from sa_qd_master.report.discovery import Run
 from sa_qd_master.report.explorer_data import OUTCOME_CLASSES, resimulate_elites, run_data
 
-__all__ = ["PAGE_NAME", "page_html", "write_explorer"]
+__all__ = ["PAGE_NAME", "PLOTLY_JS", "page_html", "write_explorer"]
 
 PAGE_NAME = "explore.html"
 CACHE_NAME = "explore-cache.json"
 _CACHE_FORMAT = "sa-qd-explore-cache-2"
 _CACHE_MAX_BYTES = 512 * 1024 * 1024
+#: plotly.js as embedded: npm's plotly.js-cartesian-dist-min (heatmap and scatter among its traces).
+PLOTLY_JS = Path(__file__).with_name("assets") / "plotly-cartesian" / "plotly-cartesian.min.js"
 
 _CSS = """
 body { font-family: system-ui, sans-serif; margin: 12px 18px; color: #222; }
@@ -53,9 +57,7 @@ img.gif { max-width: 100%; }
 
 
 def _plotly_js() -> str:
-    from plotly.offline import get_plotlyjs
-
-    return get_plotlyjs()
+    return PLOTLY_JS.read_text(encoding="utf-8")
 
 
 def _script_safe(text: str) -> str:

@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import hashlib
 import json
+import re
+from pathlib import Path
 
 import pytest
 
@@ -10,6 +13,7 @@ from sa_qd_master.cli.main import main as sa_qd_main
 from sa_qd_master.report.builder import build_report
 from sa_qd_master.report.discovery import discover
 from sa_qd_master.report.explorer_data import OUTCOME_CLASSES, resimulate_elites, run_data
+from sa_qd_master.report.explorer_page import PLOTLY_JS
 from sa_qd_master.runs.config import RunConfig
 from sa_qd_master.runs.local_evaluator import InProcessEvaluator
 from sa_qd_master.runs.search_loop import run_search
@@ -101,3 +105,33 @@ def test_a_summary_pages_like_its_run_and_gifs_named_after_an_elite_are_embedded
     entry = next(e for e in run_data(crun)["elites"] if e["id"] == ids[0])
     assert entry["gif"]["data"] == "data:image/gif;base64," + base64.b64encode(gif).decode()
     assert all("gif" not in e for e in run_data(crun)["elites"] if e["id"] != ids[0])
+
+
+def _banner_version(js: str) -> str:
+    """The plotly.js version in a bundle's first comment ("* plotly.js [(...)] v4.1.1")."""
+    m = re.match(r"/\*\*\s*\*\s*plotly\.js (?:\([^)]*\) )?v(\d+\.\d+\.\d+)\s", js)
+    assert m, js[:120]
+    return m.group(1)
+
+
+def test_vendored_plotly_is_the_recorded_file_of_the_wheels_plotly_js_release():
+    readme = (PLOTLY_JS.parent / "README.md").read_text()
+    recorded = re.findall(r"^sha256: ([0-9a-f]{64})$", readme, flags=re.M)
+    assert len(recorded) == 1
+    data = PLOTLY_JS.read_bytes()
+    assert hashlib.sha256(data).hexdigest() == recorded[0]
+    import plotly
+
+    wheel_js = (Path(plotly.__file__).parent / "package_data" / "plotly.min.js").read_text(encoding="utf-8")
+    assert _banner_version(data.decode()) == _banner_version(wheel_js)  # same plotly.js release as the wheel
+    assert f"version {_banner_version(wheel_js)} " in readme
+    assert data.decode().startswith("/**\n* plotly.js (cartesian - minified) v")
+    assert (PLOTLY_JS.parent / "LICENSE").read_text().startswith("MIT License")
+
+
+def test_page_embeds_the_cartesian_bundle_once(run_dir, tmp_path):
+    out = tmp_path / "page"
+    assert sa_qd_main(["explore", str(run_dir), "--out", str(out), "--no-resimulate"]) == 0
+    text = (out / "explore.html").read_text()
+    assert text.count("plotly.js (cartesian - minified) v") == 1
+    assert text.count("* plotly.js v") == 0  # not the full bundle as well

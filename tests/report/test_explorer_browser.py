@@ -119,7 +119,7 @@ def _errors(browser):
 def test_page_is_one_file_that_loads_nothing(pages, browser):
     one, two, _ = pages
     for page in (one, two):
-        assert page.read_text().count("plotly.js v") == 1  # the library, embedded once
+        assert page.read_text().count("plotly.js (cartesian - minified) v") == 1  # the library, embedded once
         _open(browser, page)
         assert browser.execute_script(
             "return document.querySelectorAll('script[src], link[href], iframe, img[src^=\"http\"]').length") == 0
