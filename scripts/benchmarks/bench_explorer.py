@@ -142,6 +142,17 @@ def screenshots(d, page: Path, out: Path) -> list[Path]:
     return shots
 
 
+def library_bytes(text: str) -> tuple[int, str]:
+    """(bytes, banner) of the plotly.js embedded in a page's text: the script element that opens
+    with plotly.js's banner comment (the full bundle or a partial one); (0, "none") if none does."""
+    start = text.find("<script>/**\n* plotly.js")
+    if start < 0:
+        return 0, "none"
+    start += len("<script>")
+    end = text.index("</script>", start)
+    return len(text[start:end].encode()), text[start:end].split("\n", 2)[1].lstrip("* ")
+
+
 def _spread(xs: list[float]) -> str:
     return (f"min {min(xs):.3f} s, median {statistics.median(xs):.3f} s, max {max(xs):.3f} s over {len(xs)}"
             if xs else "none")
@@ -178,7 +189,6 @@ def main() -> int:
         sys.exit("bench_explorer: --cold: expected 1..50")
     if not 1 <= args.repeat <= 100:
         sys.exit("bench_explorer: --repeat: expected 1..100")
-    lib = len(__import__("plotly.offline", fromlist=["get_plotlyjs"]).get_plotlyjs().encode())
     results: dict[Path, list[dict]] = {p: [] for p in args.pages}
     for _ in range(args.cold):  # the pages side by side: every round opens each in turn
         for p in args.pages:
@@ -189,7 +199,8 @@ def main() -> int:
 
     for p, rs in results.items():
         size = p.stat().st_size
-        print(f"page: {p} {size / 1e6:.2f} MB ({(size - lib) / 1e6:.2f} MB beyond plotly.js "
+        lib, banner = library_bytes(p.read_text(encoding="utf-8"))
+        print(f"page: {p} {size / 1e6:.2f} MB ({(size - lib) / 1e6:.2f} MB beyond {banner} "
               f"{lib / 1e6:.2f} MB); elites per run {rs[0]['elites']}")
         print(f"  first open (fresh browser; navigation start -> archives shown): {_spread([r['first'] for r in rs])}")
         print(f"    of which plotly.js and the page parsed: {_spread(page_s(rs, 'script_start'))}; "
