@@ -243,5 +243,7 @@ def test_bench_explorer_prints_its_figures(pages):
     bench = Path(__file__).resolve().parents[2] / "scripts" / "benchmarks" / "bench_explorer.py"
     out = subprocess.run([sys.executable, str(bench), str(pages[0]), "--repeat", "1"], capture_output=True, text=True,
                          timeout=300, check=True).stdout
-    assert "load (navigation start -> archives drawn): first (fresh browser)" in out
-    assert "click (mark -> panel with path drawn): median" in out and "console errors: 0" in out
+    assert "first open (fresh browser; navigation start -> archives shown): min" in out
+    assert "later opens (same browser): min" in out
+    assert "beyond plotly.js (cartesian - minified) v" in out  # the embedded library found and sized
+    assert "click (mark -> panel with path drawn): min" in out and "console errors: 0" in out
