@@ -65,17 +65,7 @@ def plot_episode(scenario: Scenario, trace: dict[str, Any], result: dict[str, An
     fig.suptitle(title or f"{result.get('policy', '')}: {result.get('outcome', '')}, "
                  f"time {result.get('assessment', float('nan')):.2f} s", fontsize=10)
     fig.tight_layout()
-    out = Path(out_path)
-    fd, tmp = tempfile.mkstemp(dir=out.parent or ".", suffix=".png.tmp")
-    os.close(fd)
-    try:
-        fig.savefig(tmp, dpi=110, format="png")
-        os.replace(tmp, out)
-    finally:
-        plt.close(fig)
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-    return out
+    return _save_png(fig, out_path)
 
 
 def plot_layout(layout: Any, out_path: str | os.PathLike[str], *, title: str = "") -> Path:
@@ -109,6 +99,13 @@ def plot_layout(layout: Any, out_path: str | os.PathLike[str], *, title: str = "
     ax.legend(fontsize=7, loc="lower left")
     ax.set_title(title or "sampled scenario", fontsize=9)
     fig.tight_layout()
+    return _save_png(fig, out_path)
+
+
+def _save_png(fig: Any, out_path: str | os.PathLike[str]) -> Path:
+    """Write ``fig`` to ``out_path`` as a PNG atomically (a temporary file, then a rename) and close it."""
+    import matplotlib.pyplot as plt
+
     out = Path(out_path)
     fd, tmp = tempfile.mkstemp(dir=out.parent or ".", suffix=".png.tmp")
     os.close(fd)
